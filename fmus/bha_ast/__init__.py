@@ -1,0 +1,1 @@
+"""Lumped bottom-hole assembly, benchmark (BM) or with the AST (5.17-5.24)."""

@@ -1,0 +1,39 @@
+"""Parameters of the lumped BHA: BM (5.18) or AST (5.22-5.24), and its implicit solver."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from fmus.common.validation import Validated, param
+
+MODELS = ("BM", "AST")
+
+
+@dataclass(frozen=True)
+class BHAParams(Validated):
+    """Lumped BHA (Table B.3; chapter 5: M_a = M_hp, I_a = I_hp above the AST).
+
+    BM lumps everything: M = M_a + M_b, I = I_a + I_b, D_phi = D_phi_a + D_phi_b (5.18).
+    AST: spring K_b, damper D_b and helical spline alpha = r_sp tan(beta) (5.24).
+    """
+
+    model: str = param("AST", "-", "chapter 5 compares BM and AST", choices=MODELS)
+    M_a: float = param(1.548e4, "kg", "Table B.3 (heavy pipe, rho pi (ro^2-ri^2) L_hp)", lo=0.0, lo_open=True)
+    I_a: float = param(64.49, "kg m2", "Table B.3 (heavy pipe)", lo=0.0, lo_open=True)
+    M_b: float = param(5.597e3, "kg", "Table B.3 (BHA below AST)", lo=0.0, lo_open=True)
+    I_b: float = param(23.32, "kg m2", "Table B.3 (BHA below AST)", lo=0.0, lo_open=True)
+    D_phi_a: float = param(0.0765, "N m s/rad", "Table B.3", lo=0.0)
+    D_phi_b: float = param(0.00275, "N m s/rad", "Table B.3", lo=0.0)
+    K_b: float = param(1522.5e3, "N/m", "Table B.3 (standard AST design)", lo=0.0, lo_open=True)
+    D_b: float = param(72e3, "N s/m", "Table B.3", lo=0.0)
+    r_sp: float = param(0.064, "m", "Table B.3 (spline radius)", lo=0.0, lo_open=True)
+    beta: float = param(math.pi / 4, "rad", "Table B.3 (lead angle 45 deg, standard design)",
+                        lo=0.0, hi=math.pi / 2, lo_open=True, hi_open=True)
+    g: float = param(9.81, "m/s2", "chosen: standard gravity", lo=0.0)
+    prox_tol: float = param(1e-12, "-", "chosen: relative change of the prox fixed point", lo=0.0, lo_open=True)
+    prox_max_iter: int = param(200, "-", "chosen: iteration budget of the JOR prox (5.40-5.41)", lo=1)
+
+    @property
+    def alpha(self) -> float:
+        """Spline lead over 2 pi: alpha = p_sp / (2 pi) = r_sp tan(beta) [m/rad] (5.24)."""
+        return self.r_sp * math.tan(self.beta)

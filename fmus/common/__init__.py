@@ -1,0 +1,1 @@
+"""Code shared by the three components: parameter validation and FMI plumbing."""

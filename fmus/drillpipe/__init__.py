@@ -1,0 +1,1 @@
+"""Drill pipe: axial and torsional wave PDEs in Riemann invariants (chapter 5)."""

@@ -1,0 +1,68 @@
+"""Parameters of the drill-pipe component and the rig inputs that drive it."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from fmus.common.validation import Validated, param
+
+
+@dataclass(frozen=True)
+class DrillPipeParams(Validated):
+    """Drill pipe of length L (Table B.3; chapter 5 varies L in {700, 1000, 1500} m).
+
+    Wave speeds c_a = sqrt(E/rho), c_t = sqrt(G/rho); A = pi (r_po^2 - r_pi^2),
+    J = pi/2 (r_po^4 - r_pi^4).  k_a, k_t are the distributed damping of (5.2b), (5.4b).
+    """
+
+    rho: float = param(8000.0, "kg/m3", "Table B.3", lo=0.0, lo_open=True)
+    E: float = param(200e9, "Pa", "Table B.3", lo=0.0, lo_open=True)
+    G: float = param(77e9, "Pa", "Table B.3", lo=0.0, lo_open=True)
+    L: float = param(1000.0, "m", "Sec. 5.4 (L in {700, 1000, 1500} m)", lo=0.0, lo_open=True)
+    r_po: float = param(0.067, "m", "Table B.3", lo=0.0, lo_open=True)
+    r_pi: float = param(0.056, "m", "Table B.3", lo=0.0)
+    k_a: float = param(0.1, "1/s", "chosen: see presets.chapter5", lo=0.0)
+    k_t: float = param(0.1, "1/s", "chosen: see presets.chapter5", lo=0.0)
+    dt: float = param(1e-3, "s", "chosen: PDE time step; see drillpipe.grid", lo=0.0, lo_open=True)
+
+    def _check(self):
+        from fmus.common.validation import check_range
+        check_range("DrillPipeParams.r_pi", self.r_pi, 0.0, self.r_po, hi_open=True)
+
+    @property
+    def A(self) -> float:
+        """Cross-section area A_p [m2]."""
+        return math.pi * (self.r_po ** 2 - self.r_pi ** 2)
+
+    @property
+    def J(self) -> float:
+        """Polar moment J_p [m4]."""
+        return 0.5 * math.pi * (self.r_po ** 4 - self.r_pi ** 4)
+
+    @property
+    def c_a(self) -> float:
+        """Axial wave speed sqrt(E/rho) [m/s]."""
+        return math.sqrt(self.E / self.rho)
+
+    @property
+    def c_t(self) -> float:
+        """Torsional wave speed sqrt(G/rho) [m/s]."""
+        return math.sqrt(self.G / self.rho)
+
+    @property
+    def Z_a(self) -> float:
+        """Axial characteristic impedance A E / c_a [N s/m]."""
+        return self.A * self.E / self.c_a
+
+    @property
+    def Z_t(self) -> float:
+        """Torsional characteristic impedance J G / c_t [N m s/rad]."""
+        return self.J * self.G / self.c_t
+
+
+@dataclass(frozen=True)
+class RigInputs(Validated):
+    """Operating point imposed at the rig (5.5): hook-load H_0 and top-drive speed Omega_0."""
+
+    H_0: float = param(56.6e3, "N", "Sec. 5.4 nominal hook-load", lo=0.0)
+    Omega_0: float = param(2 * math.pi, "rad/s", "Sec. 5.4 nominal 60 rpm", lo=0.0, lo_open=True)
