@@ -1,0 +1,24 @@
+"""Parameters of the stabilizer/borehole spatial Coulomb friction of chapter 2 (2.18-2.26)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from fmus.common.validation import Validated, param
+
+
+@dataclass(frozen=True)
+class StabilizerParams(Validated):
+    """Disc-shaped friction reservoir of radius mu_w F_N, F_N = B_F M_BHA g sin(Theta).
+
+    A share Delta of it acts above the AST and 1 - Delta below (2.22-2.23). Off when Theta = 0.
+    """
+
+    Theta: float = param(0.0, "rad", "Sec. 2.3: inclination in {0, 45, 90} deg",
+                         lo=0.0, hi=math.pi / 2)
+    Delta: float = param(0.0, "-", "Sec. 2.3: Delta in {0, 1}", lo=0.0, hi=1.0)
+    mu_w: float = param(0.3, "-", "chosen: typical steel/rock wall friction (not printed)", lo=0.0)
+    R: float = param(0.0829, "m", "parameters.md: chi = 2 zeta R / a = 0.96 (Table 2.1)",
+                     lo=0.0, lo_open=True)
+    B_F: float = param(0.85, "-", "parameters.md: buoyancy factor for mud ~ 1200 kg/m3",
+                       lo=0.0, hi=1.0)

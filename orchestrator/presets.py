@@ -1,0 +1,117 @@
+"""Named parameter sets of chapters 2-5, as reconstructed in shared/spec/parameters.md.
+
+Each preset returns a :class:`SystemParams`; vary it with ``dataclasses.replace``.
+Values not printed in the thesis are marked "chosen" at their definition, with the reason.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from fmus.bha_ast.params import BHAParams
+from fmus.bha_ast.stabilizer_params import StabilizerParams
+from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from fmus.drillpipe.lumped_params import LumpedPipeParams
+from fmus.drillpipe.params import DrillPipeParams, RigInputs
+
+RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
+
+# Table B.3 masses and inertias: M = rho pi (ro^2 - ri^2) L, I = rho L pi/2 (ro^4 - ri^4).
+_RHO = 8000.0
+_M_P = _RHO * math.pi * (0.067 ** 2 - 0.056 ** 2) * 1500.0       # 5.101e4 kg
+_M_HP = _RHO * math.pi * (0.083 ** 2 - 0.038 ** 2) * 113.1       # 1.548e4 kg
+_M_B = _RHO * math.pi * (0.083 ** 2 - 0.038 ** 2) * 40.9         # 5.597e3 kg
+_I_HP = _RHO * 113.1 * math.pi / 2 * (0.083 ** 4 - 0.038 ** 4)   # 64.49 kg m2
+_I_B = _RHO * 40.9 * math.pi / 2 * (0.083 ** 4 - 0.038 ** 4)     # 23.32 kg m2
+# Lumped chapters 2 and 4: I_tot is not printed; iota = I_a / I_tot = 0.86 (Tables 2.1, B.1)
+# with I_b above gives I_tot = I_b / (1 - iota) = 166.57 kg m2 (t* = 0.45 s as printed).
+_IOTA = 0.86
+_I_TOT = _I_B / (1.0 - _IOTA)
+
+
+@dataclass(frozen=True)
+class SystemParams:
+    """One drilling system: pipe (distributed or lumped), BHA, bit-rock, rig inputs."""
+
+    name: str
+    pipe: DrillPipeParams | LumpedPipeParams
+    bha: BHAParams
+    bitrock: BitRockParams
+    rig: RigInputs
+    stabilizer: StabilizerParams = StabilizerParams()
+
+
+def _lumped_bha(model: str) -> BHAParams:
+    """Chapters 2 and 4: pipe mass and inertia lumped above the AST (Table 2.1 m*, iota)."""
+    return BHAParams(model=model, M_a=_M_P + _M_HP, I_a=_I_TOT - _I_B, M_b=_M_B, I_b=_I_B)
+
+
+def chapter2(model: str = "AST", W_0: float = 192e3, rpm: float = 80.0,
+             Theta_deg: float = 0.0, Delta: float = 0.0) -> SystemParams:
+    """Chapter 2 (deviated wells), Table 2.1 reproduced (parameters.md).
+
+    epsilon = sigma = 200 MPa (from L* and lambda of Table 2.1).  The chapter-2 laws
+    (2.6, 2.12) carry no profile integrals: W_c = n a eps zeta d_n, so the bit is the
+    flat profile (theta_zeta = xi = 1) and beta = mu xi zeta = 0.81 gives mu = 1.296.
+    The operating point is the weight on bit W_0 = W_s - H_0 (Sec. 2.3.3: 192 kN, 80 rpm).
+    """
+    pipe = LumpedPipeParams()
+    bit = BitParams(b=0.0, profile="flat")
+    rock = RockLayer(epsilon=200e6, sigma=200e6, mu=0.81 / 0.625)
+    return SystemParams(
+        name="chapter2", pipe=pipe, bha=_lumped_bha(model),
+        bitrock=BitRockParams(bit=bit, layers=(rock,), doc_model="delay"),
+        rig=RigInputs(H_0=pipe.W_s - W_0, Omega_0=rpm * RPM),
+        stabilizer=StabilizerParams(Theta=math.radians(Theta_deg), Delta=Delta))
+
+
+def chapter3_layers() -> tuple[BitParams, RockLayer, RockLayer]:
+    """Chapter 3, Table 3.1: bit (a = 10.8 cm, b = 22.2 cm) and the soft and hard layers.
+
+    n, zeta, l_n are not printed for chapter 3: chosen as Table B.2 (the thesis's bit of
+    chapters 2, 4, 5). Soft layer thickness 1 m: chosen, anything >= b.
+    """
+    bit = BitParams(n=6, zeta=0.625, l_n=1.2e-3, a=0.108, b=0.222, profile="parabolic")
+    soft = RockLayer(epsilon=100e6, sigma=100e6, mu=0.5, thickness=1.0)
+    hard = RockLayer(epsilon=200e6, sigma=200e6, mu=1.0)
+    return bit, soft, hard
+
+
+def chapter4(model: str = "AST", H_over_b: float = 1.0, H_0: float = 440e3, rpm: float = 80.0,
+             n_layers: int = 40) -> SystemParams:
+    """Chapter 4 (interbedded), Table 4.1 soft/hard layers alternating, thickness H = H_over_b * b.
+
+    Bit height: Table 4.1 prints 22.2 cm, but Table B.1 (psi_bar, beta_nom) is only
+    consistent with a_z = b/a ~ 0.2, i.e. b = 22.2 mm (parameters.md): b = 0.0222 m here.
+    """
+    bit = BitParams(n=6, zeta=0.625, l_n=1.2e-3, a=0.108, b=0.0222, profile="parabolic")
+    H = H_over_b * bit.b
+    soft = RockLayer(epsilon=150e6, sigma=150e6, mu=0.75, thickness=H)
+    hard = RockLayer(epsilon=200e6, sigma=200e6, mu=1.0, thickness=H)
+    layers = [soft if k % 2 == 0 else hard for k in range(n_layers)]
+    layers[-1] = replace(layers[-1], thickness=math.inf)  # the last layer is unbounded
+    return SystemParams(
+        name="chapter4", pipe=LumpedPipeParams(), bha=_lumped_bha(model),
+        bitrock=BitRockParams(bit=bit, layers=tuple(layers), doc_model="delay"),
+        rig=RigInputs(H_0=H_0, Omega_0=rpm * RPM))
+
+
+def chapter5(model: str = "AST", L: float = 1000.0, rock: float = 120e6, H_0: float = 56.6e3,
+             rpm: float = 60.0) -> SystemParams:
+    """Chapter 5 (distributed): Table B.3 pipe and BHA (M_a = M_hp, I_a = I_hp), rock eps = sigma.
+
+    Nominal point (Sec. 5.4): L = 1000 m (chosen among {700, 1000, 1500}), H_0 = 56.6 kN,
+    60 rpm, eps = sigma = 120 MPa.  Bit: Table B.2 with b = 22.2 mm as in chapter 4
+    (chosen: chapter 5 prints no bit height).  k_a, k_t, mu: not printed (see the
+    DrillPipeParams and RockLayer defaults and the calibration note in the README).
+    """
+    bit = BitParams(n=6, zeta=0.625, l_n=1.2e-3, a=0.108, b=0.0222, profile="parabolic")
+    layer = RockLayer(epsilon=rock, sigma=rock)
+    return SystemParams(
+        name="chapter5", pipe=DrillPipeParams(L=L),
+        bha=BHAParams(model=model, M_a=_M_HP, I_a=_I_HP, M_b=_M_B, I_b=_I_B),
+        bitrock=BitRockParams(bit=bit, layers=(layer,), doc_model="transport"),
+        rig=RigInputs(H_0=H_0, Omega_0=rpm * RPM))
+
+
+PRESETS = {"chapter2": chapter2, "chapter4": chapter4, "chapter5": chapter5}
