@@ -1,0 +1,183 @@
+"""Cut-surface transport PDE of the depth of cut, eqs. (5.13)-(5.16), upwind scheme (5.44).
+
+The depth of uncut rock ahead of a blade, Upsilon(t, theta), theta in [0, 1] the angle
+behind a blade normalised by the blade spacing 2 pi / n, obeys
+
+    dUpsilon/dt + Omega_b n/(2 pi) dUpsilon/dtheta = V_b,   Upsilon(t, 0) = 0,    (5.13-14)
+
+and each blade cuts d_n = Upsilon(t, 1), the bit d = n d_n (5.15-16).  Rock surface
+points are fixed in the ground: in the bit frame they travel from theta = 0 (just cut)
+to theta = 1 (met by the next blade) while the bit descends by V_b.
+
+Grid and scheme.  Nodes theta_p = p / N, p = 0..N (N = ``n_theta``, array length N + 1),
+first-order upwind (5.44) with the Courant number of the cut surface
+
+    C = Omega_b n dt / (2 pi dtheta) = Omega_b n dt N / (2 pi).
+
+Upwind is exact at C = 1 (a shift by one cell per step) and the steady profile
+Upsilon = d_n0 theta, d_n0 = 2 pi V_0 / (n Omega_0) (C.5), is an exact fixed point for
+every C (the update of a linear profile is exact), so the scheme only diffuses the
+departures from steady cutting.  Its modified equation adds the diffusion
+(Omega_b n / (4 pi N)) (1 - C) d2Upsilon/dtheta2: a feature crossing the blade spacing
+once is smeared over a width sigma = sqrt((1 - C) / N) in theta.
+
+Default grid.  At the nominal 60 rpm (Omega_0 = 2 pi rad/s), n = 6 and the drill-pipe
+step dt = 1 ms, C = 1 needs N = 2 pi / (n Omega_0 dt) = 166.67 cells, not an integer.
+N = 167 gives C = 1.002 > 1 and would force two sub-steps of C = 0.501 (the most
+diffusive choice); N = 166 gives C = 0.996, one step, sigma = 0.005 (0.5 % of the blade
+spacing).  :func:`n_theta_courant_one` returns this largest N with C <= 1 for any
+operating point (60 rpm: 166; 30 rpm: 333; 120 rpm: 83).  With N = 100, C = 0.6 and
+sigma = 0.063.
+
+Fast rotation.  In stick-slip Omega_b reaches several times Omega_0: the kernel then
+takes m = ceil(C) equal sub-steps of dt / m (C / m <= 1, landing exactly on dt) and
+returns m.
+
+Regimes the thesis leaves open, chosen here:
+
+(a) torsional stick, Omega_b = 0: no transport; Upsilon grows by V_b dt at every node
+    but theta = 0 (where (5.14) holds): the bit presses into (V_b > 0) or lifts from
+    (V_b < 0) the rock without turning, so d_n grows by V_b dt.
+(b) backward rotation, Omega_b < 0 (excluded by the thesis after (5.44)): the rock
+    surface still moves with the ground, now from theta = 1 towards theta = 0, so the
+    scheme upwinds from the theta = 1 side.  The mirror of (5.14) is the inflow value:
+    a blade turning backwards leaves the rock at its tip level on the side it leaves
+    behind, Upsilon(t, 1) = 0, so d_n = 0 (the forward-facing cutting face cuts nothing)
+    while theta = 0 is an outflow boundary.  The surface the blade swept backwards is
+    transported back when forward rotation resumes, and (5.14) is imposed again.
+(c) bit bounce, Upsilon(t, 1) < 0: the blade is above the rock.  The state is kept as
+    is (no clamping); the cutting law must then give zero cutting force.  (5.14) keeps
+    laying the surface at the blade tip level, as the delay model (2.7) does.
+    :class:`CutSurface` counts these steps.
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from fmus.common.validation import check_range
+
+
+@numba.njit(cache=True)
+def steady_depth_of_cut(v_0, omega_0, n):
+    """Nominal depth of cut per blade d_n0 = 2 pi V_0 / (n Omega_0), eq. (C.5)."""
+    return 2.0 * math.pi * v_0 / (n * omega_0)
+
+
+@numba.njit(cache=True)
+def steady_profile(upsilon, d_n0):
+    """Steady cut surface Upsilon_p = d_n0 theta_p, theta_p = p / N (5.13 with C.5), in place."""
+    n_theta = upsilon.shape[0] - 1
+    for p in range(n_theta + 1):
+        upsilon[p] = d_n0 * p / n_theta
+
+
+@numba.njit(cache=True)
+def depth_of_cut_per_blade(upsilon):
+    """Depth of cut of one blade d_n = Upsilon(t, theta = 1), eq. (5.15); total d = n d_n (5.16)."""
+    return upsilon[upsilon.shape[0] - 1]
+
+
+@numba.njit(cache=True)
+def courant_number(omega_b, n, dt, n_theta):
+    """Courant number of the cut surface C = Omega_b n dt / (2 pi dtheta), dtheta = 1/N (5.44)."""
+    return omega_b * n * dt * n_theta / (2.0 * math.pi)
+
+
+@numba.njit(cache=True)
+def n_substeps(courant):
+    """Number m >= 1 of equal sub-steps that keeps |C| / m <= 1 (upwind stability of 5.44).
+
+    A relative 1e-12 of slack keeps a Courant number that is 1 up to round-off at one
+    exact (non-diffusive) step instead of two half steps of C = 0.5.
+    """
+    return max(1, int(math.ceil(abs(courant) * (1.0 - 1e-12))))
+
+
+@numba.njit(cache=True)
+def transport_step(upsilon, v_b, omega_b, dt, n):
+    """Advance the cut surface by dt with the upwind scheme (5.44), in place.
+
+    Omega_b >= 0: Upsilon_p <- Upsilon_p - C (Upsilon_p - Upsilon_{p-1}) + V_b dt, p = 1..N,
+    then Upsilon_0 = 0 (5.14).  Omega_b < 0: upwind from theta = 1,
+    Upsilon_p <- Upsilon_p + |C| (Upsilon_{p+1} - Upsilon_p) + V_b dt, p = 0..N-1, then
+    Upsilon_N = 0 (regime (b) of the module docstring).  The boundary value is imposed
+    after the update, so that in the first step after a reversal the boundary node still
+    holds the rock on that side of the blade (the blade moves away from it; it is not
+    cut).  In forward rotation alone this is (5.44) exactly.  V_b, Omega_b are held over
+    dt, which is split into m = ceil(|C|) equal sub-steps.
+
+    Returns m, or -1 (state untouched) if V_b, Omega_b are not finite or dt is not > 0.
+    """
+    n_theta = upsilon.shape[0] - 1
+    if not (np.isfinite(v_b) and np.isfinite(omega_b) and dt > 0.0):
+        return -1
+    m = n_substeps(courant_number(omega_b, n, dt, n_theta))
+    dt_sub = dt / m
+    c = abs(courant_number(omega_b, n, dt_sub, n_theta))
+    rise = v_b * dt_sub
+    for _ in range(m):
+        if omega_b >= 0.0:
+            for p in range(n_theta, 0, -1):
+                upsilon[p] += rise - c * (upsilon[p] - upsilon[p - 1])
+            upsilon[0] = 0.0
+        else:
+            for p in range(n_theta):
+                upsilon[p] += rise + c * (upsilon[p + 1] - upsilon[p])
+            upsilon[n_theta] = 0.0
+    return m
+
+
+def n_theta_courant_one(omega_0: float, n: int, dt: float) -> int:
+    """Largest cell count N with Courant number C <= 1 at (Omega_0, n, dt) (5.44).
+
+    N = floor(2 pi / (n Omega_0 dt)), with the same round-off slack as :func:`n_substeps`,
+    so that steady drilling takes one step of C closest to 1 (least numerical diffusion).
+    """
+    check_range("omega_0", omega_0, 0.0, lo_open=True)
+    check_range("n", n, 1)
+    check_range("dt", dt, 0.0, lo_open=True)
+    n_theta = int(2.0 * math.pi / (n * omega_0 * dt))
+    while n_substeps(courant_number(omega_0, n, dt, n_theta + 1)) == 1:
+        n_theta += 1
+    while n_theta > 1 and n_substeps(courant_number(omega_0, n, dt, n_theta)) > 1:
+        n_theta -= 1
+    return n_theta
+
+
+class CutSurface:
+    """The cut surface Upsilon on N + 1 nodes, stepped by :func:`transport_step`.
+
+    Starts from the steady profile d_n0 theta (C.5).  Counts the steps that end in
+    backward rotation or bit bounce (d_n < 0), and the largest sub-step count taken.
+    """
+
+    def __init__(self, n_theta: int, n: int, d_n0: float):
+        check_range("CutSurface.n_theta", n_theta, 2)
+        check_range("CutSurface.n", n, 1)
+        check_range("CutSurface.d_n0", d_n0, 0.0)
+        self.n = int(n)
+        self.upsilon = np.empty(int(n_theta) + 1)
+        steady_profile(self.upsilon, d_n0)
+        self.n_backward_steps = 0
+        self.n_lift_off_steps = 0
+        self.max_substeps = 0
+
+    @property
+    def d_n(self) -> float:
+        """Depth of cut per blade, eq. (5.15); negative during bit bounce."""
+        return float(depth_of_cut_per_blade(self.upsilon))
+
+    def step(self, v_b: float, omega_b: float, dt: float) -> int:
+        """Advance by dt with the bit velocities held; returns the number of sub-steps."""
+        m = transport_step(self.upsilon, v_b, omega_b, dt, self.n)
+        if m < 0:
+            raise ValueError(f"bit-rock cut surface: cannot step with V_b = {v_b!r} m/s, "
+                             f"Omega_b = {omega_b!r} rad/s, dt = {dt!r} s (need finite "
+                             f"velocities and dt > 0)")
+        self.max_substeps = max(self.max_substeps, m)
+        self.n_backward_steps += omega_b < 0.0
+        self.n_lift_off_steps += self.d_n < 0.0
+        return m
