@@ -63,7 +63,8 @@ class BitRockParams(Validated):
     bit: BitParams = BitParams()
     layers: tuple = (RockLayer(),)
     doc_model: str = param("transport", "-", "chapter 5 (transport PDE)", choices=DOC_MODELS)
-    n_theta: int = param(100, "-", "chosen: cut-surface cells over 2 pi / n; see transport.py", lo=2)
+    n_theta: int = param(166, "-", "chosen: largest N with Courant <= 1 at 60 rpm, n = 6, dt = 1 ms "
+                         "(C = 0.996); see transport.n_theta_courant_one", lo=2)
 
     def _check(self):
         if len(self.layers) == 0:
