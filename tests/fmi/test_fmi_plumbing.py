@@ -1,0 +1,130 @@
+"""fmus.common.fmi without an FMU: the slave classes driven directly from Python."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from fmus.bitrock.params import BitRockParams
+from fmus.common.fmi import ComponentError, Var, build_params, parameter_vars
+from fmus.common.validation import ParameterError
+from fmus.drillpipe.params import DrillPipeParams
+from toy_fail import ToyFail
+from toy_mass import ToyMass, mass_substeps
+
+
+def vr(slave, name):
+    return next(v.value_reference for v in slave.vars.values() if v.name == name)
+
+
+def test_value_references_follow_declaration_order():
+    slave = ToyMass(instance_name="m")
+    assert [v.name for v in slave.vars.values()] == [v.name for v in ToyMass.variables]
+    assert [v.value_reference for v in slave.vars.values()] == list(range(len(ToyMass.variables)))
+
+
+def test_init_is_cheap_and_start_values_are_the_declared_ones():
+    slave = ToyMass(instance_name="m")
+    assert slave._stepper is None   # nothing built before exitInitializationMode
+    assert slave.get_real([vr(slave, "m"), vr(slave, "x")]) == [2.0, 0.0]
+    assert slave.get_integer([vr(slave, "n_sub")]) == [1]
+
+
+def test_step_maps_inputs_and_outputs_onto_the_stepper():
+    slave = ToyMass(instance_name="m")
+    slave.set_real([vr(slave, "x0"), vr(slave, "v0")], [0.25, -1.0])
+    slave.set_integer([vr(slave, "n_sub")], [3])
+    slave.exit_initialization_mode()
+    assert slave.get_real([vr(slave, "x"), vr(slave, "v")]) == [0.25, -1.0]   # initial outputs
+    slave.set_real([vr(slave, "F")], [0.7])
+    assert slave.do_step(0.0, 0.1) is True
+    expected = np.array([0.25, -1.0])
+    mass_substeps.py_func(expected, 0.7, 2.0, 0.5, 0.1, 3)
+    assert slave.get_real([vr(slave, "x"), vr(slave, "v")]) == expected.tolist()
+
+
+def test_parameters_are_fixed_after_initialization():
+    slave = ToyMass(instance_name="m")
+    slave.exit_initialization_mode()
+    with pytest.raises(ComponentError, match="m: parameter c is fixed"):
+        slave.set_real([vr(slave, "c")], [1.0])
+
+
+def test_reported_failure_is_a_discard_with_a_message_naming_component_time_cause():
+    slave = ToyFail(instance_name="fail")
+    slave.set_real([vr(slave, "t_fail")], [0.2])
+    slave.exit_initialization_mode()
+    assert slave.do_step(0.1, 0.1) is True
+    assert slave.do_step(0.2, 0.1) is False
+    message = slave.log_queue[-1].msg
+    assert message.startswith("fail: doStep from t = 0.2 s over dt = 0.1 s failed: ")
+    assert "toy limit reached (t_fail = 0.2 s)" in message
+    assert slave.get_real([vr(slave, "y")]) == [0.2]   # outputs keep the last completed step
+
+
+def test_exception_is_logged_and_raised_with_component_time_cause():
+    slave = ToyFail(instance_name="fail")
+    slave.set_string([vr(slave, "mode")], ["error"])
+    slave.set_real([vr(slave, "t_fail")], [0.0])
+    slave.exit_initialization_mode()
+    with pytest.raises(ComponentError, match=r"fail: doStep from t = 0.0 s .* RuntimeError: toy breakdown"):
+        slave.do_step(0.0, 0.1)
+    # '%' is doubled: pythonfmu hands log messages to the FMI logger as a printf format
+    assert slave.log_queue[-1].msg.endswith("100%% broken")
+
+
+def test_bad_parameter_fails_initialization_with_the_stepper_message():
+    slave = ToyFail(instance_name="fail")
+    slave.set_string([vr(slave, "mode")], ["explode"])
+    with pytest.raises(ComponentError, match=r"fail: exitInitializationMode failed: ValueError: mode = 'explode'"):
+        slave.exit_initialization_mode()
+
+
+class _NanStepper:
+    def step(self, t, dt, inputs):
+        return True, ""
+
+    def outputs(self):
+        return {"x": math.nan, "v": 0.0}
+
+
+def test_non_finite_output_is_a_failure_not_a_value():
+    slave = ToyMass(instance_name="m")
+    slave.exit_initialization_mode()
+    slave._stepper = _NanStepper()
+    assert slave.do_step(0.0, 0.1) is False
+    assert "output x = nan is not finite" in slave.log_queue[-1].msg
+
+
+def test_var_type_follows_start_value():
+    assert [Var.input("a", 1.0).fmi_type, Var.input("b", 1).fmi_type, Var.input("c", True).fmi_type,
+            Var.parameter("d", "s").fmi_type] == ["Real", "Integer", "Boolean", "String"]
+    assert Var.input("a", 1.0).variability == "continuous"
+    assert Var.output("b", 1).variability == "discrete"
+    assert Var.parameter("c", 1.0).variability == "fixed"
+    with pytest.raises(ValueError, match="causality = 'local'"):
+        Var("x", "local", 0.0)
+    with pytest.raises(ValueError, match="String variables must be parameters"):
+        Var.input("x", "text")
+
+
+def test_parameter_vars_mirror_the_dataclass_and_build_it_back():
+    pvars = parameter_vars(DrillPipeParams)
+    fields = [f for f in dataclasses.fields(DrillPipeParams)]
+    assert [v.name for v in pvars] == [f.name for f in fields]
+    assert [v.unit for v in pvars] == [f.metadata["unit"] for f in fields]
+    assert all(v.causality == "parameter" and v.fmi_type == "Real" for v in pvars)
+    built = build_params(DrillPipeParams, {"L": 700.0})
+    assert built == DrillPipeParams(L=700.0)
+    with pytest.raises(ParameterError, match="DrillPipeParams.L = -1.0"):
+        build_params(DrillPipeParams, {"L": -1.0})
+
+
+def test_parameter_vars_flatten_nested_and_refuse_to_drop_fields():
+    with pytest.raises(ValueError, match="BitRockParams.layers is not a scalar parameter"):
+        parameter_vars(BitRockParams)
+    pvars = {v.name: v for v in parameter_vars(BitRockParams, exclude=("layers",))}
+    assert pvars["bit.n"].fmi_type == "Integer" and pvars["bit.profile"].fmi_type == "String"
+    assert pvars["bit.a"].unit == "m" and "n_theta" in pvars
+    built = build_params(BitRockParams, {"bit.a": 0.1, "n_theta": 50})
+    assert built.bit.a == 0.1 and built.n_theta == 50 and built.layers == BitRockParams().layers
