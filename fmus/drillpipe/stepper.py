@@ -1,0 +1,187 @@
+"""Stepper of the drill-pipe wave PDEs: holds the invariants, calls kernels.pipe_step."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fmus.drillpipe import kernels
+from fmus.drillpipe.grid import PipeGrid, pipe_grid
+from fmus.drillpipe.params import DrillPipeParams
+
+
+class NonFiniteStateError(FloatingPointError):
+    """A drill-pipe input or state became NaN or infinite; the message names which and when."""
+
+
+class PipeStepper:
+    """Drill pipe of chapter 5 on a :class:`PipeGrid`, advanced by :func:`kernels.pipe_step`.
+
+    The invariants alpha_a, beta_a (N_a + 1 nodes) and alpha_t, beta_t (N_t + 1 nodes) are
+    allocated once.  Time is t = t0 + n dt from the step counter n.  The latest outputs
+    W_L, T_L (to the BHA), T_0, V_0 (to the rig) are attributes, valid from construction on.
+    The constructor starts at rest; use :meth:`from_steady_state` or :meth:`from_state`.
+    """
+
+    component = "drillpipe"
+
+    def __init__(self, params: DrillPipeParams, grid: PipeGrid | None = None, t0: float = 0.0):
+        self.params = params
+        self.grid = grid if grid is not None else pipe_grid(params)
+        self.t0 = float(t0)
+        self.n = 0
+        self.alpha_a = np.zeros(self.grid.N_a + 1)
+        self.beta_a = np.zeros(self.grid.N_a + 1)
+        self.alpha_t = np.zeros(self.grid.N_t + 1)
+        self.beta_t = np.zeros(self.grid.N_t + 1)
+        g = self.grid
+        self._constants = (g.C_a, g.C_t, g.dt, params.k_a, params.k_t, params.Z_a, params.Z_t)
+        self._read_outputs()
+
+    @classmethod
+    def from_steady_state(cls, params: DrillPipeParams, V_0: float, H_0: float, Omega_0: float,
+                          T_0: float, grid: PipeGrid | None = None, t0: float = 0.0) -> PipeStepper:
+        """Steady state of Appendix C.1 (uniform V_0, Omega_0; W(0) = -H_0, T(0) = T_0).
+
+        It is a fixed point of the scheme when stepped with V_L = V_0, Omega_L = Omega_0.
+        Given the interface torque T_L0 instead, T_0 = T_L0 + k_t rho J Omega_0 L.
+        """
+        s = cls(params, grid, t0)
+        p, g = s.params, s.grid
+        kernels.steady_state(s.alpha_a, s.beta_a, s.alpha_t, s.beta_t, V_0, H_0, Omega_0, T_0,
+                             p.k_a, p.k_t, p.Z_a, p.Z_t, p.c_a, p.c_t, g.dx_a, g.dx_t)
+        s._read_outputs()
+        return s
+
+    @classmethod
+    def from_state(cls, params: DrillPipeParams, V, W, Omega, T, grid: PipeGrid | None = None,
+                   t0: float = 0.0) -> PipeStepper:
+        """State from nodal V, W (N_a + 1 values) and Omega, T (N_t + 1 values) at t0.
+
+        The boundary nodes are taken as given: they should satisfy (5.5), (5.6) with the
+        inputs at t0.
+        """
+        s = cls(params, grid, t0)
+        arrays = {"V": (V, s.grid.N_a), "W": (W, s.grid.N_a),
+                  "Omega": (Omega, s.grid.N_t), "T": (T, s.grid.N_t)}
+        for name, (a, N) in arrays.items():
+            if np.shape(a) != (N + 1,):
+                raise ValueError(f"{name} has shape {np.shape(a)}, the grid needs ({N + 1},)")
+        kernels.to_invariants(np.asarray(V, float), np.asarray(W, float), s.params.Z_a,
+                              s.alpha_a, s.beta_a)
+        kernels.to_invariants(np.asarray(Omega, float), np.asarray(T, float), s.params.Z_t,
+                              s.alpha_t, s.beta_t)
+        s._check_state()
+        s._read_outputs()
+        return s
+
+    @property
+    def t(self) -> float:
+        """Time of the current level, t0 + n dt [s]."""
+        return self.t0 + self.n * self.grid.dt
+
+    def step(self, V_L: float, Omega_L: float, H_0: float, Omega_0: float):
+        """Advance one dt with the interface velocities and rig inputs at the new time.
+
+        Returns (W_L, T_L, T_0, V_0) at the new time; raises NonFiniteStateError naming the
+        input or state that is not finite.
+        """
+        if not (math.isfinite(V_L) and math.isfinite(Omega_L) and math.isfinite(H_0)
+                and math.isfinite(Omega_0)):
+            inputs = {"V_L": V_L, "Omega_L": Omega_L, "H_0": H_0, "Omega_0": Omega_0}
+            bad = ", ".join(f"{k} = {v!r}" for k, v in inputs.items() if not math.isfinite(v))
+            raise NonFiniteStateError(f"{self.component}: input {bad} at "
+                                      f"t = {self.t + self.grid.dt:.9g} s (step {self.n + 1})")
+        out = kernels.pipe_step(self.alpha_a, self.beta_a, self.alpha_t, self.beta_t,
+                                V_L, Omega_L, H_0, Omega_0, *self._constants)
+        self.n += 1
+        self.W_L, self.T_L, self.T_0, self.V_0 = out
+        if not all(math.isfinite(v) for v in out):
+            self._check_state()
+            raise NonFiniteStateError(f"{self.component}: outputs (W_L, T_L, T_0, V_0) = {out} "
+                                      f"at t = {self.t:.9g} s (step {self.n})")
+        return out
+
+    def _read_outputs(self):
+        self.W_L, self.T_L, self.T_0, self.V_0 = kernels.boundary_outputs(
+            self.alpha_a, self.beta_a, self.alpha_t, self.beta_t, self.params.Z_a, self.params.Z_t)
+
+    def _check_state(self):
+        """Raise NonFiniteStateError naming the first non-finite invariant, node and time.
+
+        Called when an output is not finite (and on :meth:`from_state`): with finite inputs
+        a non-finite node reaches a boundary output within N steps, since the scheme moves
+        values one node per step and the source couples alpha and beta at each node.
+        """
+        g = self.grid
+        families = (("alpha_a", self.alpha_a, g.dx_a), ("beta_a", self.beta_a, g.dx_a),
+                    ("alpha_t", self.alpha_t, g.dx_t), ("beta_t", self.beta_t, g.dx_t))
+        for name, a, dx in families:
+            bad = np.flatnonzero(~np.isfinite(a))
+            if bad.size:
+                p = int(bad[0])
+                raise NonFiniteStateError(
+                    f"{self.component}: state {name}[{p}] = {float(a[p])!r} (x = {p * dx:.6g} m)"
+                    f" at t = {self.t:.9g} s (step {self.n}); {bad.size} non-finite node(s)")
+
+    # --- state getters (5.26), (5.27) -----------------------------------------------
+
+    def _family_state(self, alpha, beta, Z):
+        v, f = np.empty_like(alpha), np.empty_like(alpha)
+        kernels.from_invariants(alpha, beta, Z, v, f)
+        return v, f
+
+    @property
+    def x_a(self) -> np.ndarray:
+        """Axial nodes [m]."""
+        return self.grid.x_a
+
+    @property
+    def x_t(self) -> np.ndarray:
+        """Torsional nodes [m]."""
+        return self.grid.x_t
+
+    def V(self) -> np.ndarray:
+        """Axial velocity V(t, x_p) [m/s], downward positive."""
+        return self._family_state(self.alpha_a, self.beta_a, self.params.Z_a)[0]
+
+    def W(self) -> np.ndarray:
+        """Axial force W(t, x_p) [N], positive in compression."""
+        return self._family_state(self.alpha_a, self.beta_a, self.params.Z_a)[1]
+
+    def Omega(self) -> np.ndarray:
+        """Angular velocity Omega(t, x_p) [rad/s]."""
+        return self._family_state(self.alpha_t, self.beta_t, self.params.Z_t)[0]
+
+    def T(self) -> np.ndarray:
+        """Torque T(t, x_p) [N m]."""
+        return self._family_state(self.alpha_t, self.beta_t, self.params.Z_t)[1]
+
+    # --- energy balance: dE/dt = power_top - power_bottom - dissipation ----------------
+
+    def stored_energy(self) -> float:
+        """Kinetic + strain energy, integral of rho A V^2/2 + W^2/(2 A E) + rho J Omega^2/2
+        + T^2/(2 J G) dx (trapezoidal rule on the nodes) [J]."""
+        p, g = self.params, self.grid
+        return (kernels.family_energy(self.alpha_a, self.beta_a, p.Z_a, p.c_a, g.dx_a)
+                + kernels.family_energy(self.alpha_t, self.beta_t, p.Z_t, p.c_t, g.dx_t))
+
+    def dissipation(self) -> float:
+        """Power dissipated by the distributed damping, integral of k_a rho A V^2
+        + k_t rho J Omega^2 dx [W]."""
+        p, g = self.params, self.grid
+        D_a = kernels.family_dissipation(self.alpha_a, self.beta_a, p.k_a, p.Z_a, p.c_a, g.dx_a)
+        D_t = kernels.family_dissipation(self.alpha_t, self.beta_t, p.k_t, p.Z_t, p.c_t, g.dx_t)
+        return D_a + D_t
+
+    def power_top(self) -> float:
+        """Power the rig puts into the pipe at x = 0: W(0) V(0) + T(0) Omega(0) [W]
+        (= -H_0 V_0 + T_0 Omega_0)."""
+        p = self.params
+        return (kernels.force(self.alpha_a[0], self.beta_a[0], p.Z_a) * self.V_0
+                + self.T_0 * kernels.velocity(self.alpha_t[0], self.beta_t[0]))
+
+    def power_bottom(self) -> float:
+        """Power the pipe delivers to the BHA at x = L: W_L V_L + T_L Omega_L [W]."""
+        return (self.W_L * kernels.velocity(self.alpha_a[-1], self.beta_a[-1])
+                + self.T_L * kernels.velocity(self.alpha_t[-1], self.beta_t[-1]))
