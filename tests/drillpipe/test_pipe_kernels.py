@@ -1,4 +1,5 @@
 """Drill-pipe kernels: numba/Python parity, conversions (5.26)-(5.27), boundary conditions."""
+import numba
 import numpy as np
 import pytest
 
@@ -104,3 +105,24 @@ def test_boundary_conditions_hold_on_the_new_level():
     assert W_L == K.force(a_a[-1], b_a[-1], P.Z_a) == pytest.approx(P.Z_a * (a_a[-1] - V_L))
     assert T_L == K.force(a_t[-1], b_t[-1], P.Z_t)                                 # (5.43b)
     assert T_0 == K.force(a_t[0], b_t[0], P.Z_t) and V_0 == K.velocity(a_a[0], b_a[0])
+
+
+def test_pipe_step_inside_an_njit_loop_equals_python_loop():
+    # The monolithic solver calls pipe_step from compiled code; same numbers bit for bit.
+    @numba.njit
+    def run(a_a, b_a, a_t, b_t, n, C_a, C_t, dt, Z_a, Z_t):
+        W_L = 0.0
+        for i in range(n):
+            W_L = K.pipe_step(a_a, b_a, a_t, b_t, 0.01, 6.0, 5e4 + i, 6.0,
+                              C_a, C_t, dt, 0.3, 0.2, Z_a, Z_t)[0]
+        return W_L
+
+    s = _state()
+    a, b = _copy(s), _copy(s)
+    W_jit = run(*a, 50, G.C_a, G.C_t, G.dt, P.Z_a, P.Z_t)
+    for i in range(50):
+        W_py = K.pipe_step(*b, 0.01, 6.0, 5e4 + i, 6.0, G.C_a, G.C_t, G.dt, 0.3, 0.2,
+                           P.Z_a, P.Z_t)[0]
+    assert W_jit == W_py
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
