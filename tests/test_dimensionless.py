@@ -37,12 +37,12 @@ def off_by(value: float, printed: str) -> float:
 #   = 0.0640 m; the printed 50.64 and 44.31 are both 2.3e-4 (relative) higher, the same factor
 #   in both tables, i.e. the thesis's alpha kappa is 2.3e-4 larger than Table B.3's; below
 #   the precision of the printed inputs (r_sp = 0.064, iota = 0.86).
-# - psi_bar, beta_nom (Table B.1): with a parabolic bit they move in opposite directions in
-#   a_z; psi_bar = 31.83 needs a_z = 0.212 (then beta_nom = 0.634), beta_nom = 0.64 needs
-#   a_z >= 0.25 (then psi_bar <= 31.6).  No bit height gives both; b = 22.2 mm gives
-#   31.95 and 0.634.  Checked here against explicit relative bounds instead.
-KNOWN_OFF = {("2.1", "nu"): 2.3e-4 * 1.2, ("B.1", "nu"): 2.3e-4 * 1.2, ("B.1", "psi_bar"): 0.004 * 1.2,
-             ("B.1", "beta_nom"): 0.01 * 1.2}
+# - psi_bar (Table B.1): b = 22.2 mm gives 31.95 (and beta_nom = 0.634, within the last
+#   digit of 0.64).  psi_bar = 31.83 needs a_z = 0.212 (b = 22.9 mm); rounding beta_nom to
+#   0.64 would need a_z >= 0.25, where psi_bar <= 31.6: with a parabolic bit the two
+#   printed values pull a_z apart.  Checked here against an explicit relative bound.
+KNOWN_OFF = {("2.1", "nu"): 2.3e-4 * 1.2, ("B.1", "nu"): 2.3e-4 * 1.2,
+             ("B.1", "psi_bar"): 0.004 * 1.2}
 
 
 @pytest.mark.parametrize("table, computed, printed", [
