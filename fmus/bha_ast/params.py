@@ -37,3 +37,18 @@ class BHAParams(Validated):
     def alpha(self) -> float:
         """Spline lead over 2 pi: alpha = p_sp / (2 pi) = r_sp tan(beta) [m/rad] (5.24)."""
         return self.r_sp * math.tan(self.beta)
+
+    @property
+    def M(self) -> float:
+        """BM total mass M = M_a + M_b [kg] (5.18a)."""
+        return self.M_a + self.M_b
+
+    @property
+    def I(self) -> float:
+        """BM total inertia I = I_a + I_b [kg m2] (5.18a)."""
+        return self.I_a + self.I_b
+
+    @property
+    def D_phi(self) -> float:
+        """BM torsional damping D_phi = D_phi_a + D_phi_b [N m s/rad] (5.18b)."""
+        return self.D_phi_a + self.D_phi_b

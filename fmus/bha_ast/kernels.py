@@ -1,0 +1,188 @@
+"""Lumped BHA kernels: Moreau's midpoint step (5.36-5.39) with the wear-flat laws (5.40-5.41).
+
+Signs (chapter 5): downward and clockwise positive.  W_L, T_L are the force and torque
+that the drill pipe exerts on the BHA, W_c, T_c the cutting force and torque, and the
+wear-flat reactions are lambda_a = -W_f in C_a = [-W_f_max, 0] and lambda_t = -T_f in
+C_t(lambda_a) = [f_ratio lambda_a, -f_ratio lambda_a] (5.41), W_f_max = n sigma a l_n and
+f_ratio = mu a xi / 2 for one rock layer (5.8).
+
+Coordinates: BM q = [U_b, Phi_b], u = [V_b, Omega_b] (5.18); AST q = [U_L, U_b, Phi_b],
+u = [V_L, V_b, Omega_b] (5.22), with Phi_L and Omega_L given by the spline constraint
+(5.24), (5.46).  The step kernels update q, u and lam = [lambda_a, lambda_t] in place
+(lam on entry is the starting guess of the iteration, e.g. the previous step's value)
+and return (iterations, converged).  When converged is False the arrays hold the last
+iterate: the caller must treat the step as failed.
+"""
+from __future__ import annotations
+
+from numba import njit
+
+
+@njit(cache=True)
+def prox_C_a(x, W_f_max):
+    """Projection onto C_a = [-W_f_max, 0], eq. (5.41a)."""
+    return min(0.0, max(-W_f_max, x))
+
+
+@njit(cache=True)
+def prox_C_t(x, lambda_a, f_ratio):
+    """Projection onto C_t(lambda_a) = [f_ratio lambda_a, -f_ratio lambda_a], eq. (5.41b)."""
+    bound = -f_ratio * lambda_a
+    return min(bound, max(-bound, x))
+
+
+@njit(cache=True)
+def wearflat_prox(v_a, v_t, G_aa, G_at, G_tt, W_f_max, f_ratio, tol, max_iter, lam):
+    """Wear-flat inclusions as proximal-point equations, eqs. (5.40a-b) on the sets (5.41).
+
+    The end velocities are affine in lambda: V_b^E = v_a + G_aa lambda_a + G_at lambda_t,
+    Omega_b^E = v_t + G_at lambda_a + G_tt lambda_t, where v = [v_a, v_t] is the free
+    (lambda = 0) end velocity of the bit and G = dt W^T M^-1 W the Delassus matrix
+    (inverse effective mass over the step).  One sweep is
+
+        lambda_a <- prox_C_a(lambda_a - r_a V_b^E(lambda))                      (5.40a)
+        lambda_t <- prox_C_t(lambda_a)(lambda_t - r_t Omega_b^E(lambda))        (5.40b)
+
+    with the torsional update using the new lambda_a (in its set and its velocity), i.e.
+    the sequential (Gauss-Seidel) ordering of the thesis's JOR scheme.
+
+    Choice of r.  r_t = 1 / G_tt makes the torsional update the exact solution of its
+    scalar problem for the current lambda_a.  r_a = omega_a / G_aa.  In BM G_at = 0, so
+    with omega_a = 1 one sweep is exact (the second only confirms it).  In AST the spline
+    couples the bit's axial and angular accelerations (G_at > 0) and, in each contact
+    regime, the sweep is a linear iteration with contraction factor
+      - axial and torsional stick: 1 - omega_a (1 - c2), c2 = G_at^2 / (G_aa G_tt) < 1;
+      - axial stick, torsional slip (lambda_t = -/+ f_ratio lambda_a for Omega_b >< 0):
+        1 - omega_a (1 +/- kappa), kappa = f_ratio G_at / G_aa;
+      - lambda_a on a bound of C_a: exact after one sweep.
+    omega_a = 2 / (2 + kappa - c2) balances the first two for forward rotation to
+    rho = (kappa + c2) / (2 + kappa - c2) < 1 (BM: omega_a = 1, rho = 0).  For backward
+    slip (Omega_b < 0) the factor is 1 - omega_a (1 - kappa): kappa >= 1 is the
+    Painlevé-type case in which V_b^E decreases with the contact force, the solution need
+    not be unique and the iteration does not converge; that is reported, not hidden.
+
+    Convergence: the change of lambda_a (lambda_t) in a sweep is at most tol times the
+    size of its admissible set, W_f_max (f_ratio W_f_max).  Writes the result into lam
+    and returns (iterations, converged); after max_iter sweeps without convergence lam
+    holds the last iterate and converged is False.
+    """
+    c2 = G_at * G_at / (G_aa * G_tt)
+    kappa = f_ratio * abs(G_at) / G_aa
+    r_a = 2.0 / ((2.0 + kappa - c2) * G_aa)
+    r_t = 1.0 / G_tt
+    tol_a = tol * W_f_max
+    tol_t = tol * f_ratio * W_f_max
+    lambda_a = lam[0]
+    lambda_t = lam[1]
+    for k in range(1, max_iter + 1):
+        new_a = prox_C_a(lambda_a - r_a * (v_a + G_aa * lambda_a + G_at * lambda_t), W_f_max)
+        new_t = prox_C_t(lambda_t - r_t * (v_t + G_at * new_a + G_tt * lambda_t), new_a, f_ratio)
+        done = abs(new_a - lambda_a) <= tol_a and abs(new_t - lambda_t) <= tol_t
+        lambda_a = new_a
+        lambda_t = new_t
+        if done:
+            lam[0] = lambda_a
+            lam[1] = lambda_t
+            return k, True
+    lam[0] = lambda_a
+    lam[1] = lambda_t
+    return max_iter, False
+
+
+@njit(cache=True)
+def bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio, tol, max_iter, q, u, lam):
+    """One Moreau-midpoint step of the BM BHA, eqs. (5.36)-(5.38) with (5.18).
+
+    q^M = q^B + u^B dt/2 (5.38); u^E = u^B + M^-1 (H(q^M, u^B) + W lambda) dt (5.36),
+    H = [W_L + W_g - W_c, T_L - T_c - D_phi Omega_b] (5.18b), W = identity (5.18c),
+    lambda from :func:`wearflat_prox`; q^E = q^M + u^E dt/2.  W_g = M g.  The forces
+    W_L, T_L, W_c, T_c and the law's W_f_max, f_ratio are held constant over the step.
+    """
+    h = 0.5 * dt
+    U_b_M = q[0] + h * u[0]
+    Phi_b_M = q[1] + h * u[1]
+    v_a = u[0] + dt * (W_L + W_g - W_c) / M
+    v_t = u[1] + dt * (T_L - T_c - D_phi * u[1]) / I
+    G_aa = dt / M
+    G_tt = dt / I
+    n_iter, converged = wearflat_prox(v_a, v_t, G_aa, 0.0, G_tt, W_f_max, f_ratio, tol,
+                                      max_iter, lam)
+    u[0] = v_a + G_aa * lam[0]
+    u[1] = v_t + G_tt * lam[1]
+    q[0] = U_b_M + h * u[0]
+    q[1] = Phi_b_M + h * u[1]
+    return n_iter, converged
+
+
+@njit(cache=True)
+def ast_inverse_mass(M_a, I_a, M_b, I_b, alpha, Minv):
+    """Inverse of the AST mass matrix (5.22a), written into the 3x3 array Minv.
+
+    M = diag(M_a, M_b, I_b) + I_a w w^T with w = [1/alpha, -1/alpha, 1] (the upper
+    section's rotation Omega_L = w . u, (5.46)), so Sherman-Morrison gives
+    M^-1 = D^-1 - I_a (D^-1 w)(D^-1 w)^T / (1 + I_a w^T D^-1 w), D = diag(M_a, M_b, I_b):
+    the same matrix as adj(M) / det(M) in (5.39), computed once since M is constant.
+    """
+    d0 = 1.0 / M_a
+    d1 = 1.0 / M_b
+    d2 = 1.0 / I_b
+    y0 = d0 / alpha
+    y1 = -d1 / alpha
+    y2 = d2
+    s = I_a / (1.0 + I_a * (y0 / alpha - y1 / alpha + y2))
+    Minv[0, 0] = d0 - s * y0 * y0
+    Minv[1, 1] = d1 - s * y1 * y1
+    Minv[2, 2] = d2 - s * y2 * y2
+    Minv[0, 1] = Minv[1, 0] = -s * y0 * y1
+    Minv[0, 2] = Minv[2, 0] = -s * y0 * y2
+    Minv[1, 2] = Minv[2, 1] = -s * y1 * y2
+
+
+@njit(cache=True)
+def ast_omega_L(alpha, V_L, V_b, Omega_b):
+    """Angular velocity above the AST from the spline constraint, eq. (5.46)."""
+    return Omega_b + (V_L - V_b) / alpha
+
+
+@njit(cache=True)
+def ast_phi_L(alpha, U_L, U_b, Phi_b):
+    """Angle above the AST from the holonomic constraint h_b = 0, eq. (5.24)."""
+    return Phi_b + (U_L - U_b) / alpha
+
+
+@njit(cache=True)
+def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, W_c, T_c,
+             W_f_max, f_ratio, tol, max_iter, q, u, lam):
+    """One Moreau-midpoint step of the AST BHA, eqs. (5.36)-(5.39) with (5.22).
+
+    q = [U_L, U_b, Phi_b], u = [V_L, V_b, Omega_b]; Minv from :func:`ast_inverse_mass`.
+    H(q^M, u^B) (5.22b, 5.37a) with the spring-damper force K_b (U_L - U_b) + D_b (V_L - V_b)
+    and the torque on the upper section T_L - D_phi_a Omega_L, Omega_L from (5.46);
+    W = [[0, 0], [1, 0], [0, 1]] (5.22c), lambda from :func:`wearflat_prox` with the
+    Delassus matrix dt Minv[1:, 1:].  W_ag = M_a g, W_bg = M_b g.  q^E = q^M + u^E dt/2.
+    Inputs held constant over the step as in :func:`bm_step`.
+    """
+    h = 0.5 * dt
+    U_L_M = q[0] + h * u[0]
+    U_b_M = q[1] + h * u[1]
+    Phi_b_M = q[2] + h * u[2]
+    F_s = K_b * (U_L_M - U_b_M) + D_b * (u[0] - u[1])
+    T_a = T_L - D_phi_a * ast_omega_L(alpha, u[0], u[1], u[2])
+    H0 = -F_s + W_L + W_ag + T_a / alpha
+    H1 = F_s + W_bg - W_c - T_a / alpha
+    H2 = T_a - T_c - D_phi_b * u[2]
+    v_L = u[0] + dt * (Minv[0, 0] * H0 + Minv[0, 1] * H1 + Minv[0, 2] * H2)
+    v_a = u[1] + dt * (Minv[1, 0] * H0 + Minv[1, 1] * H1 + Minv[1, 2] * H2)
+    v_t = u[2] + dt * (Minv[2, 0] * H0 + Minv[2, 1] * H1 + Minv[2, 2] * H2)
+    G_aa = dt * Minv[1, 1]
+    G_at = dt * Minv[1, 2]
+    G_tt = dt * Minv[2, 2]
+    n_iter, converged = wearflat_prox(v_a, v_t, G_aa, G_at, G_tt, W_f_max, f_ratio, tol,
+                                      max_iter, lam)
+    u[0] = v_L + dt * (Minv[0, 1] * lam[0] + Minv[0, 2] * lam[1])
+    u[1] = v_a + G_aa * lam[0] + G_at * lam[1]
+    u[2] = v_t + G_at * lam[0] + G_tt * lam[1]
+    q[0] = U_L_M + h * u[0]
+    q[1] = U_b_M + h * u[1]
+    q[2] = Phi_b_M + h * u[2]
+    return n_iter, converged
