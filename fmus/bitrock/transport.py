@@ -45,10 +45,13 @@ Regimes the thesis leaves open, chosen here:
     behind, Upsilon(t, 1) = 0, so d_n = 0 (the forward-facing cutting face cuts nothing)
     while theta = 0 is an outflow boundary.  The surface the blade swept backwards is
     transported back when forward rotation resumes, and (5.14) is imposed again.
-(c) bit bounce, Upsilon(t, 1) < 0: the blade is above the rock.  The state is kept as
-    is (no clamping); the cutting law must then give zero cutting force.  (5.14) keeps
-    laying the surface at the blade tip level, as the delay model (2.7) does.
-    :class:`CutSurface` counts these steps.
+(c) bit bounce, Upsilon(t, 1) < 0: the blade is above the rock and cuts nothing, so the
+    surface behind it is the one it met, not its tip level: the boundary condition
+    becomes Upsilon(t, 0) = min(0, Upsilon(t, 1)) (with n identical blades the rock met
+    at theta = 1 is the rock left at theta = 0).  While the blade cuts (Upsilon(1) >= 0)
+    this is (5.14).  Keeping (5.14) in bounce would lay new rock at the tip of a blade
+    in the air, which the bit could then climb on.  The cutting law gives zero force
+    for d_n < 0 (:mod:`fmus.bitrock.stepper`); :class:`CutSurface` counts these steps.
 """
 from __future__ import annotations
 
@@ -101,7 +104,7 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
     """Advance the cut surface by dt with the upwind scheme (5.44), in place.
 
     Omega_b >= 0: Upsilon_p <- Upsilon_p - C (Upsilon_p - Upsilon_{p-1}) + V_b dt, p = 1..N,
-    then Upsilon_0 = 0 (5.14).  Omega_b < 0: upwind from theta = 1,
+    then Upsilon_0 = min(0, Upsilon_N) ((5.14) while the blade cuts, regime (c)).  Omega_b < 0: upwind from theta = 1,
     Upsilon_p <- Upsilon_p + |C| (Upsilon_{p+1} - Upsilon_p) + V_b dt, p = 0..N-1, then
     Upsilon_N = 0 (regime (b) of the module docstring).  The boundary value is imposed
     after the update, so that in the first step after a reversal the boundary node still
@@ -122,7 +125,7 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
         if omega_b >= 0.0:
             for p in range(n_theta, 0, -1):
                 upsilon[p] += rise - c * (upsilon[p] - upsilon[p - 1])
-            upsilon[0] = 0.0
+            upsilon[0] = min(0.0, upsilon[n_theta])
         else:
             for p in range(n_theta):
                 upsilon[p] += rise + c * (upsilon[p + 1] - upsilon[p])

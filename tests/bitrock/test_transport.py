@@ -35,7 +35,7 @@ def test_steady_depth_of_cut_is_c5():
 def test_courant_one_shifts_by_one_cell_per_step(k):
     n_theta = 40
     dt = courant_one_dt(OMEGA_0, n_theta)
-    y0 = random_profile(n_theta)
+    y0 = np.abs(random_profile(n_theta))  # the blade cuts (Upsilon(1) >= 0): (5.14) holds
     y = y0.copy()
     for _ in range(k):
         assert transport_step(y, V_0, OMEGA_0, dt, N_BLADES) == 1
@@ -273,3 +273,18 @@ def test_small_kernel_parity():
     for c in (0.0, 0.3, 1.0, 2.5, -3.0):
         assert n_substeps(c) == n_substeps.py_func(c)
         assert courant_number(c, 6, 1e-3, 166) == courant_number.py_func(c, 6, 1e-3, 166)
+
+
+def test_bounce_leaves_the_rock_it_met():
+    """Regime (c): a blade above the rock (Upsilon(1) < 0) cuts nothing; the surface behind
+    it is the rock it met, Upsilon(0) = Upsilon(1), not new rock at its tip."""
+    n_theta = 40
+    dt = courant_one_dt(OMEGA_0, n_theta)
+    y = np.full(n_theta + 1, -5e-4)   # the whole surface lies 0.5 mm below the blades
+    y[0] = -5e-4
+    for _ in range(3 * n_theta):
+        transport_step(y, 0.0, OMEGA_0, dt, N_BLADES)   # no axial motion
+    np.testing.assert_allclose(y, -5e-4, rtol=0, atol=1e-15)  # no rock was created
+    y[:] = -5e-4
+    transport_step(y, 0.0, OMEGA_0, dt, N_BLADES)
+    assert y[0] == pytest.approx(-5e-4, abs=1e-15)

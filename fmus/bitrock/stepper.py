@@ -1,0 +1,116 @@
+"""The bit-rock component: depth of cut (transport PDE or delay) and the interface laws.
+
+One step of the component, as the monolithic solver and the FMU both run it:
+
+1. advance the depth-of-cut model with the bit kinematics V_b, Omega_b (and U_b, Phi_b)
+   held over the step: the cut surface (5.13-5.16, scheme 5.44) or the state-dependent
+   delay (2.7-2.8 / 4.5-4.6);
+2. evaluate the interface law at the bit position U_b in the layered formation (4.8-4.20;
+   one layer is the homogeneous law 5.8, 5.11) with d = n d_n: cutting force and torque
+   W_c, T_c and the wear-flat bounds W_f_max, f_ratio that the BHA's implicit step uses.
+
+Bit bounce (d_n < 0, the blade above the rock, Sec. 2.2.2 "total loss of contact"):
+the blade touches no rock, so the cutting law and the wear-flat bound are both zero:
+W_c = T_c = W_f_max = 0.  This is the law of a lost contact, not a clamp of the state:
+the cut surface keeps its negative d_n, and the steps spent in bounce are counted.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from fmus.bitrock.delay import DelayHistory
+from fmus.bitrock.formation import Formation, formation_law
+from fmus.bitrock.laws import bit_constants
+from fmus.bitrock.params import BitRockParams
+from fmus.bitrock.profile import profile_for
+from fmus.bitrock.transport import CutSurface
+
+
+@njit(cache=True)
+def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
+                  thx_tab):
+    """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b and total depth of cut d.
+
+    :func:`~fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts (d >= 0);
+    zero cutting force and wear-flat bound in bit bounce (d < 0, see the module doc).
+    """
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
+                                                        zeta_star, xi, u_tab, thz_tab, thx_tab)
+    if d < 0.0:
+        return 0.0, 0.0, 0.0, f_ratio, k, Z_b
+    return W_c, T_c, W_f_max, f_ratio, k, Z_b
+
+
+class BitRockStepper:
+    """Depth-of-cut model + interface law of one bit in one formation (module doc).
+
+    Initialised at steady drilling with depth of cut per blade d_n0 = 2 pi V_0 / (n Omega_0)
+    (C.5).  ``step(dt, V_b, Omega_b, U_b, Phi_b)`` advances the depth-of-cut model and
+    evaluates the law; ``report(W_f, T_f, Omega_b)`` gives what the BHA realized back as
+    W_b, T_b (5.7).  Time is t0 + k dt from an integer counter.
+    """
+
+    component = "bitrock"
+
+    def __init__(self, params: BitRockParams, V_0: float, Omega_0: float, t0: float = 0.0):
+        self.params = params
+        bit = params.bit
+        profile = profile_for(bit)
+        self.consts = bit_constants(bit, profile)
+        self.table = profile.table()
+        self.formation = Formation.from_params(params).arrays()
+        self.b = bit.b
+        d_n0 = 2.0 * math.pi * V_0 / (bit.n * Omega_0)
+        if params.doc_model == "transport":
+            self.cut = CutSurface(params.n_theta, bit.n, d_n0)
+            self.delay = None
+        else:
+            self.cut = None
+            self.delay = DelayHistory(bit.n, Omega_0, V_0, t_0=t0)
+        self.t0 = float(t0)
+        self.k = 0
+        self.dt = 0.0
+        self.n_bounce_steps = 0
+        self.d_n = d_n0
+        self._evaluate(0.0)
+
+    @property
+    def t(self) -> float:
+        return self.t0 + self.k * self.dt
+
+    def _evaluate(self, U_b: float) -> None:
+        c, f, tab = self.consts, self.formation, self.table
+        self.d = c.n * self.d_n
+        (self.W_c, self.T_c, self.W_f_max, self.f_ratio, self.layer, self.Z_b) = interface_law(
+            U_b, self.d, f.L, f.eps, f.sigma, f.mu, self.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
+            tab.u_tab, tab.thz_tab, tab.thx_tab)
+
+    def step(self, dt: float, V_b: float, Omega_b: float, U_b: float, Phi_b: float = 0.0) -> None:
+        """Advance the depth of cut over dt with the bit kinematics held, then the law."""
+        if dt != self.dt:
+            self.t0, self.k, self.dt = self.t, 0, dt
+        t_new = self.t0 + (self.k + 1) * dt
+        if self.cut is not None:
+            self.cut.step(V_b, Omega_b, dt)
+            self.d_n = self.cut.d_n
+        else:
+            _, self.d_n = self.delay.step(t_new, Phi_b, U_b)
+        self.k += 1
+        self.n_bounce_steps += self.d_n < 0.0
+        self._evaluate(U_b)
+
+    def report(self, W_f: float, T_f: float, Omega_b: float, V_b: float):
+        """W_b, T_b (5.7) and the MSE T_b Omega_b / (pi a^2 V_b) of the realized contact."""
+        W_b, T_b = self.W_c + W_f, self.T_c + T_f
+        a = self.consts.a
+        mse = T_b * Omega_b / (math.pi * a * a * V_b) if V_b > 0.0 else math.inf
+        return W_b, T_b, mse
+
+    def state_arrays(self) -> tuple:
+        """The arrays a monolithic loop steps in place (the cut surface)."""
+        return (self.cut.upsilon,) if self.cut is not None else ()
+
+
+

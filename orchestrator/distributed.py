@@ -1,0 +1,207 @@
+"""Monolithic solver of the distributed model (chapter 5): the three components in one loop.
+
+Each step of length dt (the PDE step) runs, in the exchange order of the co-simulation
+(pipe -> bit-rock -> BHA, Algorithm 5.1 read from its step 8 on):
+
+1. pipe (steps 8, 9, 1, 2): upwind update of the Riemann invariants with the interface
+   velocities V_L, Omega_L of the last BHA step, boundary conditions, W_L and T_L (5.43);
+2. bit-rock (steps 10, 3): cut-surface transport with the last bit velocities (5.44), then
+   d = n d_n and the interface law at U_b (5.8, 5.11 / 4.8-4.20);
+3. BHA (steps 4-7): Moreau midpoint step with the wear-flat prox (5.36-5.41), giving the
+   velocities used by the next pipe and bit-rock steps (5.42 / 5.45-5.46).
+
+The kernels are the components' own (:mod:`fmus.drillpipe.kernels`,
+:mod:`fmus.bitrock.transport`, :mod:`fmus.bitrock.stepper`, :mod:`fmus.bha_ast.kernels`),
+stepped on the arrays of the components' steppers, so this loop and the FMU
+co-simulation execute the same operations; at macro step = dt they agree to round-off.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
+from fmus.bha_ast.stepper import BHAStepper
+from fmus.bitrock.stepper import BitRockStepper, interface_law
+from fmus.bitrock.transport import transport_step
+from fmus.common.validation import ParameterError, check_range
+from fmus.drillpipe.kernels import pipe_step
+from fmus.drillpipe.stepper import PipeStepper
+from orchestrator.presets import SystemParams
+from orchestrator.results import RunResult
+from orchestrator.steady_state import SteadyState, steady_state
+
+# Recorded signals, named "component.variable" as the co-simulation records them.
+COLUMNS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.Phi_b",
+           "bha.W_f", "bha.T_f", "bha.prox_iter", "bitrock.d", "bitrock.W_c", "bitrock.T_c",
+           "bitrock.W_f_max", "bitrock.f_ratio", "bitrock.layer", "pipe.W_L", "pipe.T_L",
+           "pipe.T_0", "pipe.V_0")
+_NCOL = len(COLUMNS)
+
+# Failure codes of the loop and the component each one names.
+_STATUS = {1: ("bha_ast", "wear-flat prox (5.40) not converged"),
+           2: ("bha_ast", "non-finite BHA state"),
+           3: ("bitrock", "cut-surface step rejected (non-finite bit velocity)"),
+           4: ("drillpipe", "non-finite interface force or torque")}
+
+
+@dataclass
+class DistributedModel:
+    """The three component steppers of a chapter-5 system, at its initial state."""
+
+    system: SystemParams
+    steady: SteadyState
+    pipe: PipeStepper
+    bitrock: BitRockStepper
+    bha: BHAStepper
+
+    @property
+    def dt(self) -> float:
+        return self.pipe.grid.dt
+
+
+def initial_model(system: SystemParams, dV_b: float = 1e-4) -> DistributedModel:
+    """Steady state of Appendix C.1 (C.1-C.12) plus an axial velocity perturbation dV_b.
+
+    dV_b [m/s] is added to the BHA's velocities (V_b and V_L): chosen small (1e-4 m/s,
+    ~1.4% of the nominal V_0) so that an unstable steady state leaves along its own modes.
+    """
+    if system.bitrock.doc_model != "transport":
+        raise ParameterError(f"BitRockParams.doc_model = {system.bitrock.doc_model!r}: the "
+                             f"distributed model uses 'transport' (5.13)")
+    ss = steady_state(system.pipe, system.bha, system.bitrock, system.rig)
+    pipe = PipeStepper.from_steady_state(system.pipe, ss.V_0, system.rig.H_0, ss.Omega_0, ss.T_00)
+    bitrock = BitRockStepper(system.bitrock, ss.V_0, ss.Omega_0)
+    state = ss.bha_state()
+    state["V_b"] += dV_b
+    state["V_L"] += dV_b
+    bha = BHAStepper(system.bha, **state)
+    return DistributedModel(system, ss, pipe, bitrock, bha)
+
+
+@njit(cache=True)
+def _record(out, row, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max, f_ratio, layer,
+            W_L, T_L, T_0, V_0):
+    i_b = 1 if ast else 0
+    out[row, 0] = u[i_b]
+    out[row, 1] = u[i_b + 1]
+    out[row, 2] = u[0]
+    out[row, 3] = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
+    out[row, 4] = q[i_b]
+    out[row, 5] = q[i_b + 1]
+    out[row, 6] = -lam[0]
+    out[row, 7] = -lam[1]
+    out[row, 8] = n_iter
+    out[row, 9] = d
+    out[row, 10] = W_c
+    out[row, 11] = T_c
+    out[row, 12] = W_f_max
+    out[row, 13] = f_ratio
+    out[row, 14] = layer
+    out[row, 15] = W_L
+    out[row, 16] = T_L
+    out[row, 17] = T_0
+    out[row, 18] = V_0
+
+
+@njit(cache=True)
+def _run(n_steps, every, dt, H_0, Omega_0,
+         alpha_a, beta_a, alpha_t, beta_t, C_a, C_t, k_a, k_t, Z_a, Z_t, W_L, T_L, T_0, V_0,
+         upsilon, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
+         ast, M, I, D_phi, W_g, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol,
+         max_iter, q, u, lam, out):
+    """The loop of the module doc; returns (status, steps done, bounce steps)."""
+    i_b = 1 if ast else 0
+    n_theta = upsilon.shape[0] - 1
+    d = n * upsilon[n_theta]
+    W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
+        q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab)
+    _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
+            W_L, T_L, T_0, V_0)
+    bounce = 0
+    for k in range(n_steps):
+        V_L = u[0]
+        Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
+        W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
+                                       Omega_0, C_a, C_t, dt, k_a, k_t, Z_a, Z_t)
+        if not (math.isfinite(W_L) and math.isfinite(T_L)):
+            return 4, k, bounce
+        if transport_step(upsilon, u[i_b], u[i_b + 1], dt, n) < 0:
+            return 3, k, bounce
+        d = n * upsilon[n_theta]
+        bounce += d < 0.0
+        W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
+            q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
+            thx_tab)
+        if ast:
+            n_iter, ok = ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L,
+                                  T_L, W_c, T_c, W_f_max, f_ratio, tol, max_iter, q, u, lam)
+        else:
+            n_iter, ok = bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
+                                 tol, max_iter, q, u, lam)
+        if not ok:
+            return 1, k, bounce
+        if not (math.isfinite(u[0]) and math.isfinite(u[1]) and math.isfinite(u[-1])):
+            return 2, k, bounce
+        if (k + 1) % every == 0:
+            _record(out, (k + 1) // every, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max,
+                    f_ratio, layer, W_L, T_L, T_0, V_0)
+    return 0, n_steps, bounce
+
+
+def whole_steps(name: str, duration: float, dt: float) -> int:
+    """duration / dt as an integer, or a ParameterError if it is not a whole number of steps."""
+    check_range(name, duration, 0.0, lo_open=True)
+    n = round(duration / dt)
+    if abs(n * dt - duration) > 1e-9 * max(duration, dt):
+        raise ParameterError(f"{name} = {duration!r} s is not a whole number of steps "
+                             f"dt = {dt!r} s; allowed values k * dt")
+    return n
+
+
+def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None) -> RunResult:
+    """Run the monolithic loop from the model's state to t_end, recording every dt_out.
+
+    The model's steppers are advanced in place (their arrays are the loop's state).  A
+    failed step stops the run: the result has status "failed", a message naming the
+    component, the time and the cause, and the rows recorded up to the failure.
+    """
+    pipe, br, bha, sysp = model.pipe, model.bitrock, model.bha, model.system
+    dt = model.dt
+    n_steps = whole_steps("t_end", t_end, dt)
+    every = 1 if dt_out is None else whole_steps("dt_out", dt_out, dt)
+    out = np.full((n_steps // every + 1, _NCOL), np.nan)
+    p, g, bp = sysp.pipe, pipe.grid, bha.params
+    c, f, tab = br.consts, br.formation, br.table
+    ast = bha.ast
+    Minv = bha.Minv if ast else np.zeros((3, 3))
+    t0 = _time.perf_counter()
+    status, done, bounce = _run(
+        n_steps, every, dt, sysp.rig.H_0, sysp.rig.Omega_0,
+        pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, g.C_a, g.C_t, p.k_a, p.k_t,
+        p.Z_a, p.Z_t, pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0,
+        br.cut.upsilon, f.L, f.eps, f.sigma, f.mu, br.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
+        tab.u_tab, tab.thz_tab, tab.thx_tab,
+        ast, bp.M, bp.I, bp.D_phi, bp.M * bp.g, Minv, bp.alpha, bp.K_b, bp.D_b, bp.D_phi_a,
+        bp.D_phi_b, bp.M_a * bp.g, bp.M_b * bp.g, bp.prox_tol, bp.prox_max_iter,
+        bha.q, bha.u, bha.lam, out)
+    wall = _time.perf_counter() - t0
+    rows = done // every + 1
+    time = np.arange(rows) * (every * dt)
+    values = {name: out[:rows, j].copy() for j, name in enumerate(COLUMNS)}
+    meta = dict(solver="monolithic", model=bp.model, dt=dt, dt_out=every * dt, t_end=t_end,
+                N_a=g.N_a, N_t=g.N_t, C_a=g.C_a, C_t=g.C_t, n_theta=sysp.bitrock.n_theta,
+                bounce_steps=int(bounce), steps=int(done))
+    if status == 0:
+        return RunResult(time, values, metadata=meta, timing=dict(total=wall))
+    component, cause = _STATUS[status]
+    t_fail = (done + 1) * dt
+    state = ", ".join(f"{k} = {v!r}" for k, v in zip(("U", "V"), (bha.q.tolist(), bha.u.tolist())))
+    message = (f"{component} at t = {t_fail:.6g} s: {cause}; BHA state {state}; "
+               f"results kept up to t = {time[-1]:.6g} s")
+    return RunResult(time, values, status="failed", message=message, metadata=meta,
+                     timing=dict(total=wall))
