@@ -48,7 +48,7 @@ class BitRockStepper:
 
     Initialised at steady drilling with depth of cut per blade d_n0 = 2 pi V_0 / (n Omega_0)
     (C.5).  ``step(dt, V_b, Omega_b, U_b, Phi_b)`` advances the depth-of-cut model and
-    evaluates the law; ``report(W_f, T_f, Omega_b)`` gives what the BHA realized back as
+    evaluates the law; ``report(W_f, T_f)`` gives what the BHA realized back as
     W_b, T_b (5.7).  Time is t0 + k dt from an integer counter.
     """
 
@@ -101,11 +101,15 @@ class BitRockStepper:
         self.n_bounce_steps += self.d_n < 0.0
         self._evaluate(U_b)
 
-    def report(self, W_f: float, T_f: float, Omega_b: float, V_b: float):
-        """W_b, T_b (5.7) and the MSE T_b Omega_b / (pi a^2 V_b) of the realized contact."""
+    def report(self, W_f: float, T_f: float):
+        """W_b, T_b (5.7) of the realized contact and the MSE E = 2 T_b / (a^2 d) (3.26).
+
+        E is the specific energy of the current depth of cut; it is reported as 0 while
+        the bit does not cut (d <= 0), where (3.26) has no value.
+        """
         W_b, T_b = self.W_c + W_f, self.T_c + T_f
         a = self.consts.a
-        mse = T_b * Omega_b / (math.pi * a * a * V_b) if V_b > 0.0 else math.inf
+        mse = 2.0 * T_b / (a * a * self.d) if self.d > 0.0 else 0.0
         return W_b, T_b, mse
 
     def state_arrays(self) -> tuple:

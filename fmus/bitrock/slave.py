@@ -1,0 +1,102 @@
+"""FMU slave of the bit-rock interface: depth of cut and interface laws (chapters 3-5).
+
+Inputs: the bit kinematics V_b, Omega_b, U_b, Phi_b (BHA -> bit-rock) and the wear-flat
+force and torque W_f, T_f that the BHA's implicit step realized.  Outputs: cutting force
+and torque W_c, T_c, the wear-flat bounds W_f_max, f_ratio (bit-rock -> BHA), and the
+depth of cut d, W_b, T_b (5.7), MSE, layer index k* and engagement Z_b (4.8).
+
+Rock: homogeneous (epsilon, sigma, mu), or layered with ``layers`` a JSON list of
+{"thickness": m, "epsilon": Pa, "sigma": Pa, "mu": -} objects, top first (the last one
+may omit its thickness: unbounded).  The initial state is steady drilling at V_ss,
+Omega_ss (C.5).  A macro step is a whole number of internal steps dt.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from fmus.bitrock.stepper import BitRockStepper
+from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from fmus.common.substeps import substep_count
+from fmus.common.validation import ParameterError
+
+_ROCK = RockLayer()
+
+
+def rock_layers(params: dict) -> tuple:
+    """The RockLayer tuple from the slave's rock parameters (see the module doc)."""
+    text = params["layers"].strip()
+    if not text:
+        return (RockLayer(epsilon=params["epsilon"], sigma=params["sigma"], mu=params["mu"]),)
+    try:
+        rows = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"bitrock.layers = {text!r} is not JSON ({err})") from None
+    if not isinstance(rows, list) or not rows:
+        raise ParameterError(f"bitrock.layers = {text!r} must be a non-empty JSON list")
+    return tuple(RockLayer(**{"thickness": math.inf, **row}) for row in rows)
+
+
+class BitRockComponent:
+    """Stepper adapter over :class:`fmus.bitrock.stepper.BitRockStepper`."""
+
+    def __init__(self, params: dict):
+        bit = build_params(BitParams, params, "bit.")
+        p = BitRockParams(bit=bit, layers=rock_layers(params), doc_model=params["doc_model"],
+                          n_theta=params["n_theta"])
+        self.dt = params["dt"]
+        self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"])
+        self.W_b, self.T_b, self.mse = self.br.report(0.0, 0.0)
+
+    def step(self, t, dt, inputs):
+        m, message = substep_count("bitrock", t, dt, self.dt)
+        if not m:
+            return False, message
+        for _ in range(m):
+            self.br.step(self.dt, inputs["V_b"], inputs["Omega_b"], inputs["U_b"], inputs["Phi_b"])
+        self.W_b, self.T_b, self.mse = self.br.report(inputs["W_f"], inputs["T_f"])
+        return True, ""
+
+    def outputs(self):
+        b = self.br
+        return {"W_c": b.W_c, "T_c": b.T_c, "W_f_max": b.W_f_max, "f_ratio": b.f_ratio,
+                "d": b.d, "W_b": self.W_b, "T_b": self.T_b, "MSE": self.mse,
+                "layer": int(b.layer), "Z_b": b.Z_b, "bounce_steps": int(b.n_bounce_steps)}
+
+
+class BitRock(SteppedSlave):
+    description = "Bit-rock interface: depth of cut (transport PDE or delay) and interface laws"
+    variables = (
+        *parameter_vars(BitParams, "bit."),
+        Var.parameter("epsilon", _ROCK.epsilon, "Pa", "intrinsic specific energy (homogeneous rock)"),
+        Var.parameter("sigma", _ROCK.sigma, "Pa", "wear-flat contact pressure (homogeneous rock)"),
+        Var.parameter("mu", _ROCK.mu, "-", "wear-flat friction coefficient (homogeneous rock)"),
+        Var.parameter("layers", "", "", "layered rock as JSON (see the FMU documentation); "
+                      "empty: homogeneous"),
+        Var.parameter("doc_model", "transport", "", "depth of cut: transport (5.13) or delay (2.7)"),
+        Var.parameter("n_theta", BitRockParams().n_theta, "-", "cut-surface cells (5.44)"),
+        Var.parameter("dt", 1e-3, "s", "internal time step"),
+        Var.parameter("V_ss", 0.0, "m/s", "initial steady axial bit velocity"),
+        Var.parameter("Omega_ss", 1.0, "rad/s", "initial steady bit rotation speed"),
+        Var.input("V_b", 0.0, "m/s", "axial bit velocity"),
+        Var.input("Omega_b", 0.0, "rad/s", "angular bit velocity"),
+        Var.input("U_b", 0.0, "m", "axial bit position (layer engagement, 4.8)"),
+        Var.input("Phi_b", 0.0, "rad", "bit angle (delay model, 2.8)"),
+        Var.input("W_f", 0.0, "N", "wear-flat contact force realized by the BHA"),
+        Var.input("T_f", 0.0, "N m", "wear-flat friction torque realized by the BHA"),
+        Var.output("W_c", 0.0, "N", "cutting force (5.11a / 4.10)"),
+        Var.output("T_c", 0.0, "N m", "cutting torque (5.11b / 4.9)"),
+        Var.output("W_f_max", 0.0, "N", "largest wear-flat contact force (5.8a / 4.13)"),
+        Var.output("f_ratio", 0.0, "m", "friction ratio bound |T_f| <= f_ratio W_f (5.8b / 4.20)"),
+        Var.output("d", 0.0, "m", "total depth of cut d = n d_n (5.16)"),
+        Var.output("W_b", 0.0, "N", "weight on bit W_c + W_f (5.7a)"),
+        Var.output("T_b", 0.0, "N m", "torque on bit T_c + T_f (5.7b)"),
+        Var.output("MSE", 0.0, "Pa", "specific energy 2 T_b / (a^2 d) (3.26); 0 while d <= 0"),
+        Var.output("layer", 1, "", "layer index k* of the bit's lowest point (4.8)"),
+        Var.output("Z_b", 0.0, "m", "engagement in layer k* (4.8)"),
+        Var.output("bounce_steps", 0, "", "internal steps with d_n < 0 so far (bit bounce)"),
+    )
+
+    def make_stepper(self, params):
+        return BitRockComponent(params)

@@ -1,0 +1,61 @@
+"""FMU slave of the drill pipe: wave PDEs (5.2), (5.4) in Riemann invariants (5.26-5.35).
+
+Inputs V_L, Omega_L (interface velocities, BHA -> pipe) and the rig's H_0, Omega_0;
+outputs W_L, T_L (5.43, pipe -> BHA), surface torque T_0 and hook speed V_0.  The
+initial state is the steady state of Appendix C.1 given by the parameters V_ss (uniform
+axial velocity), H_ss (hook-load), Omega_ss (rotation) and T0_ss (surface torque), which
+the master computes (:mod:`orchestrator.steady_state`).  A macro step is a whole number
+of PDE steps dt, taken with the inputs held.
+"""
+from __future__ import annotations
+
+from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from fmus.common.substeps import substep_count
+from fmus.drillpipe.params import DrillPipeParams
+from fmus.drillpipe.stepper import NonFiniteStateError, PipeStepper
+
+
+class PipeComponent:
+    """Stepper adapter: sub-steps the PipeStepper over a macro step (inputs held)."""
+
+    def __init__(self, params: dict):
+        p = build_params(DrillPipeParams, params)
+        self.pipe = PipeStepper.from_steady_state(p, params["V_ss"], params["H_ss"],
+                                                  params["Omega_ss"], params["T0_ss"])
+
+    def step(self, t, dt, inputs):
+        m, message = substep_count("drillpipe", t, dt, self.pipe.grid.dt)
+        if not m:
+            return False, message
+        try:
+            for _ in range(m):
+                self.pipe.step(inputs["V_L"], inputs["Omega_L"], inputs["H_0"], inputs["Omega_0"])
+        except NonFiniteStateError as err:
+            return False, str(err)
+        return True, ""
+
+    def outputs(self):
+        s = self.pipe
+        return {"W_L": s.W_L, "T_L": s.T_L, "T_0": s.T_0, "V_0": s.V_0}
+
+
+class DrillPipe(SteppedSlave):
+    description = "Drill pipe: axial and torsional wave PDEs, upwind in Riemann invariants (chapter 5)"
+    variables = (
+        *parameter_vars(DrillPipeParams),
+        Var.parameter("V_ss", 0.0, "m/s", "initial steady axial velocity (C.7 / C.12)"),
+        Var.parameter("H_ss", 0.0, "N", "hook-load of the initial steady state"),
+        Var.parameter("Omega_ss", 0.0, "rad/s", "initial steady rotation speed"),
+        Var.parameter("T0_ss", 0.0, "N m", "initial steady surface torque T_L0 + k_t rho J Omega_0 L"),
+        Var.input("V_L", 0.0, "m/s", "axial velocity at the pipe-BHA interface (5.33a)"),
+        Var.input("Omega_L", 0.0, "rad/s", "angular velocity at the interface (5.33b)"),
+        Var.input("H_0", 0.0, "N", "hook-load at the rig (5.5a)"),
+        Var.input("Omega_0", 0.0, "rad/s", "top-drive speed (5.5b)"),
+        Var.output("W_L", 0.0, "N", "axial force of the pipe on the BHA (5.43a)"),
+        Var.output("T_L", 0.0, "N m", "torque of the pipe on the BHA (5.43b)"),
+        Var.output("T_0", 0.0, "N m", "surface torque T(t, 0)"),
+        Var.output("V_0", 0.0, "m/s", "hook speed V(t, 0)"),
+    )
+
+    def make_stepper(self, params):
+        return PipeComponent(params)

@@ -1,0 +1,110 @@
+"""The chapter-5 drill string as a co-simulation system of the three FMUs.
+
+:func:`system_description` turns a :class:`~orchestrator.presets.SystemParams` into a
+system description (the TOML layout of :mod:`orchestrator.system`): the three
+components with their parameters, the steady state of Appendix C.1 as initial state
+(plus the same BHA velocity perturbation as :func:`orchestrator.distributed.initial_model`),
+the connections of the architecture's signal contract and the Gauss-Seidel order
+pipe -> bit-rock -> BHA of Algorithm 5.1.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+from orchestrator.presets import SystemParams
+from orchestrator.steady_state import steady_state
+
+FMU_FILES = {"pipe": "DrillPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaAst.fmu"}
+
+CONNECTIONS = (
+    ("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"),
+    ("bha.V_L", "pipe.V_L"), ("bha.Omega_L", "pipe.Omega_L"),
+    ("bitrock.W_c", "bha.W_c"), ("bitrock.T_c", "bha.T_c"),
+    ("bitrock.W_f_max", "bha.W_f_max"), ("bitrock.f_ratio", "bha.f_ratio"),
+    ("bha.V_b", "bitrock.V_b"), ("bha.Omega_b", "bitrock.Omega_b"),
+    ("bha.U_b", "bitrock.U_b"), ("bha.Phi_b", "bitrock.Phi_b"),
+    ("bha.W_f", "bitrock.W_f"), ("bha.T_f", "bitrock.T_f"),
+)
+
+OUTPUTS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.Phi_b",
+           "bha.W_f", "bha.T_f", "bha.prox_iter", "bitrock.d", "bitrock.W_c", "bitrock.T_c",
+           "bitrock.W_f_max", "bitrock.f_ratio", "bitrock.layer", "pipe.W_L", "pipe.T_L",
+           "pipe.T_0", "pipe.V_0")
+
+
+def _fields(obj, prefix: str = "") -> dict:
+    """Scalar fields of a parameter dataclass by FMU parameter name (nested: 'bit.a')."""
+    out = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            out.update(_fields(value, f"{prefix}{f.name}."))
+        elif isinstance(value, (int, float, str)) and not isinstance(value, bool):
+            out[prefix + f.name] = value
+    return out
+
+
+def _rock(bitrock) -> dict:
+    layers = bitrock.layers
+    if len(layers) == 1:
+        x = layers[0]
+        return {"epsilon": x.epsilon, "sigma": x.sigma, "mu": x.mu, "layers": ""}
+    rows = [{"epsilon": x.epsilon, "sigma": x.sigma, "mu": x.mu,
+             **({} if math.isinf(x.thickness) else {"thickness": x.thickness})} for x in layers]
+    return {"layers": json.dumps(rows)}
+
+
+def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: float | None = None,
+                       algorithm: str = "gauss-seidel", dV_b: float = 1e-4,
+                       outputs=OUTPUTS) -> dict:
+    """The system description dict (see the module doc); macro_step defaults to the PDE step."""
+    ss = steady_state(system.pipe, system.bha, system.bitrock, system.rig)
+    dt = system.pipe.dt
+    V_init = ss.V_0 + dV_b
+    fmu_dir = Path(fmu_dir)
+    pipe = {**_fields(system.pipe), "V_ss": ss.V_0, "H_ss": system.rig.H_0,
+            "Omega_ss": ss.Omega_0, "T0_ss": ss.T_00,
+            "H_0": system.rig.H_0, "Omega_0": system.rig.Omega_0}
+    br = system.bitrock
+    bitrock = {**_fields(br.bit, "bit."), **_rock(br), "doc_model": br.doc_model,
+               "n_theta": br.n_theta, "dt": dt, "V_ss": ss.V_0, "Omega_ss": ss.Omega_0}
+    bha = {**_fields(system.bha), "dt": dt, "V_init": V_init, "Omega_init": ss.Omega_0,
+           "U_L_init": ss.U_L0, "W_f_init": ss.W_f0, "T_f_init": ss.T_f0}
+    return {
+        "start_time": 0.0, "stop_time": float(t_end),
+        "macro_step": float(dt if macro_step is None else macro_step),
+        "algorithm": algorithm, "order": ["pipe", "bitrock", "bha"],
+        "outputs": list(outputs), "connections": [list(c) for c in CONNECTIONS],
+        "components": {
+            name: {"fmu": str(fmu_dir / FMU_FILES[name]), "parameters": params}
+            for name, params in (("pipe", pipe), ("bitrock", bitrock), ("bha", bha))},
+    }
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return str(v)
+
+
+def write_system_file(data: dict, path) -> Path:
+    """Write a system description dict as TOML (the format :func:`orchestrator.system.load_system` reads)."""
+    lines = [f"{k} = {_toml_value(data[k])}" for k in
+             ("start_time", "stop_time", "macro_step", "algorithm", "order", "outputs")]
+    lines.append("connections = [")
+    lines += [f"    {_toml_value(c)}," for c in data["connections"]]
+    lines.append("]")
+    for name, comp in data["components"].items():
+        lines += ["", f"[components.{name}]", f"fmu = {_toml_value(comp['fmu'])}",
+                  f"[components.{name}.parameters]"]
+        lines += [f"{json.dumps(k)} = {_toml_value(v)}" for k, v in comp["parameters"].items()]
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
