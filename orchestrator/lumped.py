@@ -1,0 +1,417 @@
+"""Monolithic solvers of the lumped models: chapter 2 (BM and AST in inclined wells, spatial
+friction) and chapter 4 (BM and AST in interbedded rock), Algorithm B.1 in SI units.
+
+One njit loop steps, per time step dt (t^B = n dt, t^M = t^B + dt/2):
+
+1. the midpoint q^M = q^B + u^B dt/2 (B.36);
+2. the delay t_n and depth of cut d_n = U_b(t^M) - U_b(t^M - t_n) from the history of the
+   bit's midpoint states (2.7-2.8 / B.5-B.6, :func:`fmus.bitrock.delay.delay_step`);
+3. the layer index k*, engagement Z_b and the interface law (4.8-4.20,
+   :func:`fmus.bitrock.formation.formation_law`; chapter 2 is one unbounded layer with the
+   flat-bit laws 2.6, 2.9-2.13);
+4. the lumped pipe's W_L, T_L at (t^M, q^M, u^B) (:mod:`fmus.drillpipe.lumped`);
+5. the Moreau step with the wear-flat and stabilizer laws solved together
+   (:mod:`fmus.bha_ast.spatial`).
+
+Nothing is allocated per step: the records, the per-layer sums and the delay ring buffer are
+preallocated.  A run stops, keeping the results so far, on bit bounce (d_n < 0, which the
+laws of 2.6 / 4.9 exclude), on a delay history too short, on a non-converged contact solve
+or on a non-finite state; the status and a message naming the time and the state are
+returned.  Backward rotation is not stopped: the delay then uses the furthest angle reached
+(see :mod:`fmus.bitrock.delay`) and its lag is recorded.
+
+Weights.  W_s is the submerged weight of the whole string (LumpedPipeParams).  BM: all of
+it on the lumped mass.  AST: W_bs = W_s M_b / (M_a + M_b) (the same buoyancy factor,
+W_bs = B_f M_b g of 4.38) on the section below the AST, W_s - W_bs above, so that the
+nominal weight on bit W_0 = W_s - H_0 and the nominal ROP (2.32) are the same in both
+models as Sec. 2.2.4 states.  (Eq. 2.5 prints W_s on the upper row; 4.38b prints W_as.)
+
+Initial state (Secs. 2.3.2-2.3.3, B.2): the nominal solution (steady drilling, fully engaged
+in the first layer) plus the dimensionless perturbation u(0) = u_b(0) = phi_b(0) = 1e-4 with
+zero velocity perturbation; the cut history before t = 0 is the nominal motion.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+from scipy.optimize import brentq
+
+from fmus.bha_ast.kernels import ast_inverse_mass
+from fmus.bha_ast.spatial import (ast_lumped_step, ast_matrices, bm_lumped_step, bm_matrices,
+                                  normal_force)
+from fmus.bitrock.delay import delay_init, delay_step
+from fmus.bitrock.formation import Formation, formation_law
+from fmus.bitrock.laws import bit_constants
+from fmus.bitrock.profile import profile_for
+from fmus.common.validation import ParameterError, check_range
+from fmus.drillpipe.lumped import lumped_pipe_forces
+from orchestrator.dimensionless import table_2_1, table_b_1
+from orchestrator.presets import _M_B, _M_HP, SystemParams
+
+DT = 1e-3
+"""Default time step [s]: the KPIs of chapters 2 and 4 change by < 1% when it is halved
+(tests/lumped/test_lumped_convergence.py)."""
+
+M_BHA = _M_HP + _M_B
+"""Mass of the BHA resting on the borehole wall in (2.19): heavy pipe and BHA below the AST,
+Table B.3 (21.08 t); the lumped drill pipe (M_p) is not part of it."""
+
+PERTURBATION = 1e-4
+"""Initial dimensionless perturbation of u, u_b, phi_b (Secs. 2.3.2-2.3.3)."""
+
+# Status codes of a run.
+OK, BIT_BOUNCE, DELAY_SHORT, PROX_FAILED, NON_FINITE = 0, 1, 2, 3, 4
+_STATUS_TEXT = {OK: "completed", BIT_BOUNCE: "bit bounce (d_n < 0, excluded by the laws 2.6 / 4.9)",
+                DELAY_SHORT: "delay history too short (raise capacity)",
+                PROX_FAILED: "contact solve did not converge", NON_FINITE: "non-finite state"}
+
+# Recorded channels (end of step; step quantities are those held over the step).
+CHANNELS = ("t", "U_b", "V_b", "Phi_b", "Omega_b", "U", "V", "Phi", "Omega",
+            "W_c", "T_c", "W_f", "T_f", "W_f_max", "f_ratio",
+            "lambda_T_a", "lambda_T_t", "lambda_T_ba", "lambda_T_bt",
+            "d_n", "t_n", "lag", "k", "Z_b", "W_L", "T_L", "sweeps",
+            "int_V_b", "int_T_c", "int_T_f", "int_W_c", "int_W_f", "int_d", "int_P_f",
+            "int_T_T")
+_C = {name: i for i, name in enumerate(CHANNELS)}
+
+# Per-layer sums over the steps spent with the bit's lowest point in layer k (column j):
+LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", "t_enter")
+
+
+@njit(cache=True)
+def _run(ast, n_steps, dt, stride,
+         C_p, D, W_up, H_0, Omega_0, theta_c,
+         Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, rho_1, rho_2, R, tol, max_iter,
+         L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
+         blade_angle, ring_t, ring_phi, ring_u, idx, dout,
+         q, u, lam, H, gam, rec, acc, stop):
+    """Algorithm B.1 in SI units; see the module docstring.  Returns (status, steps done)."""
+    nd = q.shape[0]
+    ib = nd - 2            # index of U_b in q (BM 0, AST 1)
+    sums = np.zeros(8)     # running integrals of V_b, T_c, T_f, W_c, W_f, d, P_f, T_T
+    for s in range(n_steps):
+        t_M = (s + 0.5) * dt
+        U_b_M = q[ib] + 0.5 * dt * u[ib]
+        Phi_b_M = q[nd - 1] + 0.5 * dt * u[nd - 1]
+        if ast:
+            Phi_L_M = Phi_b_M + (q[0] + 0.5 * dt * u[0] - U_b_M) / alpha
+        else:
+            Phi_L_M = Phi_b_M
+        code = delay_step(t_M, Phi_b_M, U_b_M, blade_angle, ring_t, ring_phi, ring_u, idx, dout)
+        status = OK
+        if code == 1:
+            status = DELAY_SHORT
+        elif code == 2:
+            status = NON_FINITE
+        elif dout[1] < 0.0:
+            status = BIT_BOUNCE
+        if status != OK:
+            stop[0] = t_M
+            stop[1] = U_b_M
+            stop[2] = u[ib]
+            stop[3] = Phi_b_M
+            stop[4] = u[nd - 1]
+            stop[5] = dout[1]
+            stop[6] = dout[0]
+            return status, s
+        d_n = dout[1]
+        W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(
+            U_b_M, n * d_n, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
+            u_tab, thz_tab, thx_tab)
+        W_L, T_L = lumped_pipe_forces(C_p, D, W_up, H_0, Omega_0 * t_M + theta_c - Phi_L_M, u[0])
+        V_b_B = u[ib]
+        Om_b_B = u[nd - 1]
+        if ast:
+            sweeps, ok = ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b,
+                                         W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
+                                         rho_2, tol, max_iter, q, u, lam, H, gam)
+        else:
+            sweeps, ok = bm_lumped_step(dt, Minv, Wc, G, D_phi_a + D_phi_b, W_L, T_L, W_c, T_c,
+                                        W_f_max, f_ratio, rho_1, tol, max_iter, q, u, lam, H,
+                                        gam)
+        finite = True
+        for i in range(nd):
+            finite = finite and np.isfinite(q[i]) and np.isfinite(u[i])
+        if not ok or not finite:
+            stop[0] = t_M
+            stop[1] = q[ib]
+            stop[2] = u[ib]
+            stop[3] = q[nd - 1]
+            stop[4] = u[nd - 1]
+            stop[5] = d_n
+            stop[6] = dout[0]
+            return (PROX_FAILED if not ok else NON_FINITE), s
+        # contact forces of the step
+        W_f = -lam[0]
+        T_f = -lam[1]
+        V_b_mean = 0.5 * (V_b_B + u[ib])
+        T_T = -R * (lam[3] + (lam[5] if ast else 0.0))   # stabilizer torque magnitude
+        P_f = T_f * u[nd - 1]
+        kk = k - 1
+        if acc[kk, 0] == 0.0:
+            acc[kk, 9] = s * dt
+        acc[kk, 0] += dt
+        acc[kk, 1] += dt * V_b_mean
+        acc[kk, 2] += dt * T_c
+        acc[kk, 3] += dt * T_f
+        acc[kk, 4] += dt * W_c
+        acc[kk, 5] += dt * W_f
+        acc[kk, 6] += dt * n * d_n
+        acc[kk, 7] += dt * P_f
+        acc[kk, 8] += dt * 0.5 * (Om_b_B + u[nd - 1])
+        sums[0] += dt * V_b_mean
+        sums[1] += dt * T_c
+        sums[2] += dt * T_f
+        sums[3] += dt * W_c
+        sums[4] += dt * W_f
+        sums[5] += dt * n * d_n
+        sums[6] += dt * P_f
+        sums[7] += dt * T_T
+        if (s + 1) % stride == 0:
+            r = (s + 1) // stride
+            row = rec[r]
+            row[0] = (s + 1) * dt
+            row[1] = q[ib]
+            row[2] = u[ib]
+            row[3] = q[nd - 1]
+            row[4] = u[nd - 1]
+            if ast:
+                row[5] = q[0]
+                row[6] = u[0]
+                row[7] = q[2] + (q[0] - q[1]) / alpha
+                row[8] = u[2] + (u[0] - u[1]) / alpha
+            else:
+                row[5] = q[0]
+                row[6] = u[0]
+                row[7] = q[1]
+                row[8] = u[1]
+            row[9] = W_c
+            row[10] = T_c
+            row[11] = W_f
+            row[12] = T_f
+            row[13] = W_f_max
+            row[14] = f_ratio
+            row[15] = lam[2]
+            row[16] = lam[3]
+            row[17] = lam[4] if ast else 0.0
+            row[18] = lam[5] if ast else 0.0
+            row[19] = d_n
+            row[20] = dout[0]
+            row[21] = dout[2]
+            row[22] = k
+            row[23] = Z_b
+            row[24] = W_L
+            row[25] = T_L
+            row[26] = sweeps
+            for j in range(8):
+                row[27 + j] = sums[j]
+    return OK, n_steps
+
+
+@dataclass(frozen=True)
+class Nominal:
+    """Steady drilling in the first layer, fully engaged (2.32-2.34, 2.38-2.41, 2.48-2.54)."""
+
+    V_0: float          # nominal ROP [m/s] (2.32)
+    t_n0: float         # 2 pi / (n Omega_0) [s]
+    d_n0: float         # V_0 t_n0 [m] (2.33)
+    W_c0: float
+    T_c0: float
+    W_f0: float         # n a sigma l_n (wear-flat fully mobilized)
+    T_f0: float         # f_ratio W_f0
+    lambda_T0: tuple    # (lambda_T_a0, lambda_T_t0, lambda_T_ba0, lambda_T_bt0) (2.40-2.41, 2.51-2.54)
+    s_0: float          # AST compression U - U_b [m] (0 for BM)
+    theta_0: float      # pipe twist Omega_0 t - Phi [rad]
+
+
+def _disc_radii(s: SystemParams, M_BHA: float) -> tuple[float, float]:
+    """(rho_1, rho_2): BM (mu_w F_N, 0); AST (Delta mu_w F_N above, (1 - Delta) mu_w F_N below)."""
+    st = s.stabilizer
+    F = st.mu_w * normal_force(st.B_F, M_BHA, s.bha.g, st.Theta)
+    if s.bha.model == "BM":
+        return F, 0.0
+    return st.Delta * F, (1.0 - st.Delta) * F
+
+
+def _weights(s: SystemParams) -> tuple[float, float]:
+    """(W_up, W_bs): submerged weight on the upper lumped mass and below the AST."""
+    if s.bha.model == "BM":
+        return s.pipe.W_s, 0.0
+    W_bs = s.pipe.W_s * s.bha.M_b / (s.bha.M_a + s.bha.M_b)
+    return s.pipe.W_s - W_bs, W_bs
+
+
+def nominal_state(s: SystemParams, M_BHA: float = M_BHA) -> Nominal:
+    """The nominal solution; ParameterError if the hook-load gives V_0 <= 0 (Sec. 2.3.2)."""
+    bit, rock = s.bitrock.bit, s.bitrock.layers[0]
+    c = bit_constants(bit)
+    Om = s.rig.Omega_0
+    rho_1, rho_2 = _disc_radii(s, M_BHA)
+    R = s.stabilizer.R
+    W_f0 = c.n * c.a * c.l_n * rock.sigma
+    f_ratio = 0.5 * rock.mu * c.a * c.xi
+    K_c = 2.0 * math.pi * c.a * c.zeta_star * rock.epsilon / Om     # W_c0 = K_c V_0
+    excess = s.pipe.W_s - s.rig.H_0 - W_f0
+
+    def residual(V):   # axial balance of the whole string (2.32) with (2.33)-(2.34)
+        return excess - (s.pipe.D + K_c) * V - (rho_1 + rho_2) * V / math.hypot(V, R * Om)
+
+    if excess <= 0.0:
+        raise ParameterError(
+            f"RigInputs.H_0 = {s.rig.H_0!r} N gives a nominal ROP V_0 <= 0 (eq. 2.32): the weight "
+            f"on bit W_s - H_0 = {s.pipe.W_s - s.rig.H_0:g} N does not exceed the wear-flat force "
+            f"n a sigma l_n = {W_f0:g} N; allowed range [0, {s.pipe.W_s - W_f0:g}) N")
+    V_0 = brentq(residual, 0.0, excess / (s.pipe.D + K_c), xtol=1e-16, rtol=1e-15)
+    t_n0 = 2.0 * math.pi / (c.n * Om)
+    d_n0 = V_0 * t_n0
+    W_c0 = c.a * c.zeta_star * rock.epsilon * c.n * d_n0
+    T_c0 = 0.5 * c.a ** 2 * rock.epsilon * c.n * d_n0
+    T_f0 = f_ratio * W_f0
+    slide = math.hypot(V_0, R * Om)
+    lT = (-rho_1 * V_0 / slide, -rho_1 * R * Om / slide,
+          -rho_2 * V_0 / slide, -rho_2 * R * Om / slide)
+    bha = s.bha
+    if bha.model == "BM":
+        theta = (T_c0 + bha.D_phi * Om + T_f0 - R * lT[1]) / s.pipe.C_p
+        return Nominal(V_0, t_n0, d_n0, W_c0, T_c0, W_f0, T_f0, lT, 0.0, theta)
+    _, W_bs = _weights(s)
+    # rows 3 and 2 of (2.5) at rest in the moving frame: torque through the spline T_a,
+    # then the spring force F_s on the lower section.
+    T_a = T_c0 + bha.D_phi_b * Om + T_f0 - R * lT[1] - R * lT[3]
+    F_s = -W_bs + W_c0 + T_a / bha.alpha + W_f0 + R / bha.alpha * lT[1] - lT[2]
+    theta = (T_a + bha.D_phi_a * Om) / s.pipe.C_p
+    return Nominal(V_0, t_n0, d_n0, W_c0, T_c0, W_f0, T_f0, lT, F_s / bha.K_b, theta)
+
+
+@dataclass
+class LumpedResult:
+    """A run: recorded channels (SI), status, nominal solution, per-layer sums, scales."""
+
+    system: SystemParams
+    dt: float
+    record: dict
+    status: int
+    message: str
+    nominal: Nominal
+    layer_sums: np.ndarray        # (K, len(LAYER_SUMS))
+    interfaces: np.ndarray        # L_0..L_K [m]
+    U_b_start: float
+    L_star: float
+    t_star: float
+    scales: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == OK
+
+    def dimensionless(self) -> dict:
+        """Dimensionless coordinates: tau = t/t*, and
+
+        - the perturbation coordinates of Sec. 2.2.4 (2.28-2.29): u_b = (U_b - U_b0)/L*,
+          u = (U - U_0)/L*, phi_b = Phi_b - Phi_b0 with the nominal U_b0 = U_b(0) + V_0 t,
+          U_0 = U_b0 + s_0, Phi_b0 = Omega_0 t; and delta_hat = n (d_n - d_n0)/L* (2.35-2.36);
+        - the coordinates of Appendix B.1 (B.2-B.6): u_b_abs = U_b/L*, u_abs = U/L*,
+          phi_b_abs = Phi_b, delta = n d_n / L*.
+        """
+        r, nom = self.record, self.nominal
+        t = r["t"]
+        U_b0 = self.U_b_start + nom.V_0 * t
+        n = self.system.bitrock.bit.n
+        out = {"tau": t / self.t_star,
+               "u_b": (r["U_b"] - U_b0) / self.L_star,
+               "phi_b": r["Phi_b"] - self.system.rig.Omega_0 * t,
+               "delta_hat": n * (r["d_n"] - nom.d_n0) / self.L_star,
+               "u_b_abs": r["U_b"] / self.L_star, "phi_b_abs": r["Phi_b"].copy(),
+               "delta": n * r["d_n"] / self.L_star}
+        if self.system.bha.model == "AST":
+            out["u"] = (r["U"] - U_b0 - nom.s_0) / self.L_star
+            out["u_abs"] = r["U"] / self.L_star
+        return out
+
+
+def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 1,
+             perturbation: float = PERTURBATION, U_b_start: float = 0.0,
+             M_BHA: float = M_BHA, capacity: int = 1 << 16) -> LumpedResult:
+    """Run a chapter-2 or chapter-4 lumped system (presets.chapter2 / chapter4) to t_end.
+
+    ``U_b_start``: depth of the bit's lowest point at t = 0 (negative: start inside the
+    first layer, above its lower interface, so that the response settles in homogeneous
+    rock before the layers begin, as Sec. 4.3.1 does).  ``record_every``: record every
+    so many steps (the per-layer sums and the running integrals are exact at any stride).
+    """
+    if s.bitrock.doc_model != "delay":
+        raise ParameterError(f"BitRockParams.doc_model = {s.bitrock.doc_model!r}: the lumped "
+                             f"models use the state-dependent delay; choose 'delay'")
+    dt = check_range("dt", dt, 0.0, lo_open=True)
+    t_end = check_range("t_end", t_end, 0.0, lo_open=True)
+    stride = int(check_range("record_every", record_every, 1))
+    check_range("U_b_start", U_b_start)
+    nom = nominal_state(s, M_BHA)
+    bit, bha = s.bitrock.bit, s.bha
+    c = bit_constants(bit)
+    profile = profile_for(bit)
+    tab = profile.table()
+    form = Formation.from_params(s.bitrock).arrays()
+    ast = bha.model == "AST"
+    R = s.stabilizer.R
+    rho_1, rho_2 = _disc_radii(s, M_BHA)
+    W_up, W_bs = _weights(s)
+    groups = table_2_1(s) if len(s.bitrock.layers) == 1 else table_b_1(s)
+    L_star, t_star = groups["L_star"], groups["t_star"]
+
+    dL = perturbation * L_star
+    if ast:
+        Minv = np.empty((3, 3))
+        ast_inverse_mass(bha.M_a, bha.I_a, bha.M_b, bha.I_b, bha.alpha, Minv)
+        Wc, G = ast_matrices(Minv, R, bha.alpha, dt)
+        q = np.array([U_b_start + nom.s_0 + dL, U_b_start + dL, perturbation])
+        u = np.array([nom.V_0, nom.V_0, s.rig.Omega_0])
+        Phi_L0 = q[2] + (q[0] - q[1]) / bha.alpha
+        lam = np.array([-nom.W_f0, -nom.T_f0, *nom.lambda_T0])
+        H = np.empty(3)
+    else:
+        Minv, Wc, G = bm_matrices(bha.M, bha.I, R, dt)
+        q = np.array([U_b_start + dL, perturbation])
+        u = np.array([nom.V_0, s.rig.Omega_0])
+        Phi_L0 = q[1]
+        lam = np.array([-nom.W_f0, -nom.T_f0, *nom.lambda_T0[:2]])
+        H = np.empty(2)
+    # Top-drive angle Omega_0 t + theta_c: the nominal twist at t = 0 for the nominal Phi(0).
+    theta_c = nom.theta_0 + (Phi_L0 - perturbation)
+    gam = np.empty(Wc.shape[1])
+    ring = [np.empty(int(capacity)) for _ in range(3)]
+    idx = np.zeros(3, dtype=np.int64)
+    dout = np.empty(3)
+    blade = 2.0 * math.pi / bit.n
+    delay_init(0.0, 0.0, U_b_start, s.rig.Omega_0, nom.V_0, blade, *ring, idx, dout)
+
+    n_steps = int(round(t_end / dt))
+    n_rec = n_steps // stride
+    rec = np.full((n_rec + 1, len(CHANNELS)), np.nan)
+    rec[0, :] = 0.0
+    rec[0, :9] = (0.0, q[-2], u[-2], q[-1], u[-1], q[0], u[0], Phi_L0, s.rig.Omega_0)
+    rec[0, 9:27] = (nom.W_c0, nom.T_c0, nom.W_f0, nom.T_f0, nom.W_f0, nom.T_f0 / nom.W_f0,
+                    *nom.lambda_T0, nom.d_n0, nom.t_n0, 0.0, 1, bit.b,
+                    W_up - s.rig.H_0 - s.pipe.D * nom.V_0, nom.theta_0 * s.pipe.C_p, 0)
+    acc = np.zeros((len(form.eps), len(LAYER_SUMS)))
+    stop = np.zeros(7)
+    status, done = _run(
+        ast, n_steps, dt, stride,
+        s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, theta_c,
+        Minv, Wc, G, bha.alpha, bha.K_b, bha.D_b, bha.D_phi_a, bha.D_phi_b, W_bs, rho_1, rho_2,
+        R, bha.prox_tol, bha.prox_max_iter,
+        form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab,
+        blade, *ring, idx, dout, q, u, lam, H, gam, rec, acc, stop)
+    kept = done // stride + 1
+    record = {name: rec[:kept, i].copy() for i, name in enumerate(CHANNELS)}
+    if status == OK:
+        message = f"{_STATUS_TEXT[OK]}: {n_steps} steps of {dt:g} s"
+    else:
+        message = (f"stopped at t = {stop[0]:.6g} s: {_STATUS_TEXT[status]}; U_b = {stop[1]:.6g} m, "
+                   f"V_b = {stop[2]:.6g} m/s, Phi_b = {stop[3]:.6g} rad, Omega_b = {stop[4]:.6g} "
+                   f"rad/s, d_n = {stop[5]:.6g} m, t_n = {stop[6]:.6g} s")
+    return LumpedResult(s, dt, record, int(status), message, nom, acc, form.L.copy(), U_b_start,
+                        L_star, t_star, groups)
