@@ -101,6 +101,10 @@ def upwind_family(alpha, beta, C, dt, k):
     alpha on p = 1..N, beta on p = 0..N-1; the source S_p^n = k/2 (alpha_p^n + beta_p^n)
     (5.29) / (5.31) uses the old level.  Boundary nodes alpha_0, beta_N are left for the
     boundary conditions.  One ascending sweep; the old alpha_{p-1} is carried in a scalar.
+    The compiler vectorises this form as it stands (the carried value is a first-order
+    recurrence, beta_{p+1} is read before it is overwritten); separate alpha and beta sweeps
+    through a work array of the sources measured 1.4x slower, and fastmath would change the
+    rounding.  Timing: bench/bench_pipe.py.
     """
     N = alpha.shape[0] - 1
     h = 0.5 * k * dt
