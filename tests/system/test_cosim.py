@@ -1,0 +1,116 @@
+"""The chapter-5 drill string co-simulated from the three FMUs.
+
+The co-simulation (Gauss-Seidel pipe -> bit-rock -> BHA, macro step = PDE step) runs
+the same operations as the monolithic solver, so the two must agree to round-off; here
+they agree bit for bit.
+"""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from orchestrator.distributed import initial_model, simulate
+from orchestrator.drillstring import FMU_FILES, system_description
+from orchestrator.libcosim_run import simulate_libcosim
+from orchestrator.master import simulate as cosimulate
+from orchestrator.presets import chapter5
+from orchestrator.system import parse_system
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_fmus_pass_fmpy_validate(drill_fmus):
+    for name in FMU_FILES.values():
+        assert validate_fmu(str(drill_fmus / name)) == [], name
+
+
+@pytest.mark.parametrize("model", ["BM", "AST"])
+def test_cosimulation_equals_monolithic_at_macro_step_dt(drill_fmus, model):
+    s = chapter5(model=model)
+    ours = cosimulate(parse_system(system_description(s, drill_fmus, 1.0)))
+    ref = simulate(initial_model(s), 1.0)
+    assert ours.ok and ref.ok, ours.message
+    np.testing.assert_array_equal(ours.time, ref.time)
+    for name, values in ref.values.items():
+        np.testing.assert_array_equal(ours.values[name], values, err_msg=name)
+
+
+def test_macro_step_convergence(drill_fmus):
+    """Larger macro steps (components sub-step with inputs held): the deviation from the
+    monolithic solution over a short transient shrinks with the macro step."""
+    s = chapter5(model="BM")
+    t_end = 0.4
+    ref = simulate(initial_model(s), t_end)
+    errs = []
+    for h in (0.008, 0.004, 0.002):
+        r = cosimulate(parse_system(system_description(s, drill_fmus, t_end, macro_step=h)))
+        assert r.ok, r.message
+        every = round(h / 1e-3)
+        errs.append(np.max(np.abs(r.values["pipe.W_L"] - ref.values["pipe.W_L"][::every])))
+    assert errs[0] > errs[1] > errs[2] > 0
+
+
+def test_jacobi_and_libcosim_agree(drill_fmus):
+    """libcosim (an independent master, Jacobi only) gives the master's Jacobi results."""
+    s = chapter5(model="AST")
+    data = system_description(s, drill_fmus, 0.2, algorithm="jacobi")
+    ours = cosimulate(parse_system(data))
+    theirs = simulate_libcosim(parse_system(data))
+    assert ours.ok and theirs.ok, (ours.message, theirs.message)
+    for name in ("bha.V_b", "bha.Omega_b", "pipe.W_L", "pipe.T_L", "bitrock.d"):
+        scale = np.max(np.abs(ours.values[name]))
+        # same scheme; libcosim's step sizes differ from h by an ulp at some steps and the
+        # internal sub-step count is rounded, so the results agree to round-off
+        np.testing.assert_allclose(theirs.values[name], ours.values[name][1:], rtol=0,
+                                   atol=1e-9 * scale, err_msg=name)
+
+
+_OUTSIDE = """
+import importlib.util, json, sys
+sys.meta_path[:] = [f for f in sys.meta_path
+                    if not getattr(f, "__module__", "").startswith("__editable__")]
+sys.path[:] = [p for p in sys.path if not p.startswith(REPO)]
+assert importlib.util.find_spec("fmus") is None
+from fmpy import simulate_fmu
+res = simulate_fmu(sys.argv[1], stop_time=0.05, output_interval=0.001, output=["W_L", "T_L"],
+                   start_values=json.loads(sys.argv[2]))
+print(json.dumps(dict(W_L=res["W_L"].tolist(), fmus=sys.modules["fmus"].__file__)))
+"""
+
+
+def test_pipe_fmu_runs_from_a_copy_outside_the_repo(drill_fmus, tmp_path):
+    """The pipe FMU alone, from a copy in a temporary folder, with no project code on the
+    path: at its steady state with the interface velocity held at V_0 it stays there."""
+    from orchestrator.steady_state import steady_state
+    s = chapter5(model="BM")
+    ss = steady_state(s.pipe, s.bha, s.bitrock, s.rig)
+    copy = tmp_path / "elsewhere" / "DrillPipe.fmu"
+    copy.parent.mkdir()
+    copy.write_bytes((drill_fmus / "DrillPipe.fmu").read_bytes())
+    start = dict(V_ss=ss.V_0, H_ss=s.rig.H_0, Omega_ss=ss.Omega_0, T0_ss=ss.T_00,
+                 V_L=ss.V_0, Omega_L=ss.Omega_0, H_0=s.rig.H_0, Omega_0=ss.Omega_0)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run([sys.executable, "-I", "-c", _OUTSIDE.replace("REPO", repr(str(REPO))),
+                           str(copy), json.dumps(start)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert not out["fmus"].startswith(str(REPO))
+    np.testing.assert_allclose(out["W_L"], ss.W_L0, rtol=1e-12)
+
+
+def test_failing_component_stops_the_run_and_keeps_results(drill_fmus):
+    """A BHA prox budget that cannot converge: fmi2Discard surfaced by the master with the
+    component, the time and the BHA's own message; rows up to the failure kept."""
+    s = chapter5(model="AST")
+    data = system_description(s, drill_fmus, 1.0, dV_b=5e-3)
+    data["components"]["bha"]["parameters"]["prox_max_iter"] = 1
+    r = cosimulate(parse_system(data))
+    assert r.status == "failed"
+    assert "bha" in r.message and "fmi2Discard" in r.message and "prox" in r.message, r.message
+    assert 1 < len(r.time) < 1001
