@@ -123,8 +123,11 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
     rise = v_b * dt_sub
     for _ in range(m):
         if omega_b >= 0.0:
-            for p in range(n_theta, 0, -1):
-                upsilon[p] += rise - c * (upsilon[p] - upsilon[p - 1])
+            prev = upsilon[0]     # ascending sweep carrying the old neighbour (vectorises)
+            for p in range(1, n_theta + 1):
+                cur = upsilon[p]
+                upsilon[p] = cur + (rise - c * (cur - prev))
+                prev = cur
             upsilon[0] = min(0.0, upsilon[n_theta])
         else:
             for p in range(n_theta):

@@ -96,29 +96,46 @@ def velocity_end(incoming, v):
 
 @numba.njit(cache=True)
 def upwind_family(alpha, beta, C, dt, k):
-    """One upwind step of one family in place, eq. (5.35a/b) for (5.28) / (5.30).
+    """One upwind step of one family in place: (5.35a/b) for (5.28) / (5.30).
 
-    alpha on p = 1..N, beta on p = 0..N-1; the source S_p^n = k/2 (alpha_p^n + beta_p^n)
-    (5.29) / (5.31) uses the old level.  Boundary nodes alpha_0, beta_N are left for the
-    boundary conditions.  One ascending sweep; the old alpha_{p-1} is carried in a scalar.
-    The compiler vectorises this form as it stands (the carried value is a first-order
-    recurrence, beta_{p+1} is read before it is overwritten); separate alpha and beta sweeps
-    through a work array of the sources measured 1.4x slower, and fastmath would change the
-    rounding.  Timing: bench/bench_pipe.py.
+    alpha on p = 1..N, beta on p = 0..N-1; boundary nodes alpha_0, beta_N are left for
+    the boundary conditions.  The damping source S = k/2 (alpha + beta) (5.29) / (5.31)
+    of the old level is taken where the characteristic departs (the upwind mix of the
+    nodes), i.e. the source is applied to every node and the result transported:
+
+        g_p = alpha_p - h (alpha_p + beta_p),  b_p = beta_p - h (alpha_p + beta_p),
+        h = k dt / 2,
+        alpha_p <- (1 - C) g_p + C g_{p-1},   beta_p <- (1 - C) b_p + C b_{p+1}.
+
+    (5.35) as printed takes S_p^n at the arrival node p; at C = 1 that couples alpha
+    arriving from p-1 with beta leaving p, and the grid-scale mode (alternating signs,
+    theta = pi) then grows by 1 + k dt per step, e^{k t} (von Neumann: eigenvalue
+    -(1 + 2h)).  Here each step is the source map [[1-h, -h], [-h, 1-h]] (eigenvalues 1
+    and 1 - k dt, non-expansive for k dt <= 2) followed by convex transport, so the sum
+    of alpha^2 + beta^2 (the stored energy) never grows.  Same first order, same fixed
+    point (the steady linear profile, module doc), and identical to the printed scheme
+    for k = 0.  One ascending sweep; the departure values of node p-1 are carried.
     """
     N = alpha.shape[0] - 1
     h = 0.5 * k * dt
-    a_prev = alpha[0]
-    beta[0] = (1.0 - C) * beta[0] + C * beta[1] - h * (a_prev + beta[0])
+    s = h * (alpha[0] + beta[0])
+    g_prev = alpha[0] - s
+    b_here = beta[0] - s
+    s = h * (alpha[1] + beta[1])
+    b_next = beta[1] - s
+    beta[0] = (1.0 - C) * b_here + C * b_next
+    g_here = alpha[1] - s
+    b_here = b_next
     for p in range(1, N):
-        a = alpha[p]
-        b = beta[p]
-        s = h * (a + b)
-        alpha[p] = (1.0 - C) * a + C * a_prev - s
-        beta[p] = (1.0 - C) * b + C * beta[p + 1] - s
-        a_prev = a
-    a = alpha[N]
-    alpha[N] = (1.0 - C) * a + C * a_prev - h * (a + beta[N])
+        s = h * (alpha[p + 1] + beta[p + 1])
+        g_next = alpha[p + 1] - s
+        b_next = beta[p + 1] - s
+        alpha[p] = (1.0 - C) * g_here + C * g_prev
+        beta[p] = (1.0 - C) * b_here + C * b_next
+        g_prev = g_here
+        g_here = g_next
+        b_here = b_next
+    alpha[N] = (1.0 - C) * g_here + C * g_prev
 
 
 # --- the pipe step of Algorithm 5.1 ----------------------------------------------------

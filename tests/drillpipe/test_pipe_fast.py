@@ -1,8 +1,9 @@
-"""The pipe kernel against a reference copy of the original upwind algorithm (5.35).
+"""The pipe kernel against a plain two-pass reference of its upwind algorithm.
 
-The reference below is the two-array, scalar-carry sweep of (5.35a/b) with the old-level
-source (5.29) / (5.31) and the boundary conditions (5.32), (5.33), written out in plain
-Python.  Any change of pipe_step made for speed must reproduce it bit for bit: the same
+The reference below applies the old-level source (5.29) / (5.31) to every node, then
+transports with (5.35a/b) (see kernels.upwind_family for why the source is taken at the
+departure nodes), then the boundary conditions (5.32), (5.33), written out in plain
+Python with whole-array copies.  Any change of pipe_step made for speed must reproduce it bit for bit: the same
 IEEE operations in the same order (no fastmath, no FMA contraction), so the comparison
 uses exact equality and no tolerance.
 """
@@ -19,14 +20,16 @@ STEPS = 300
 
 
 def reference_family(alpha, beta, C, dt, k):
-    """Upwind step (5.35a/b) of one family, the original algorithm, in place."""
+    """Source at every node, then upwind transport (5.35a/b) of one family, in place."""
     N = len(alpha) - 1
     h = 0.5 * k * dt
-    a_old, b_old = alpha.copy(), beta.copy()
+    s = [h * (alpha[p] + beta[p]) for p in range(N + 1)]
+    g = [alpha[p] - s[p] for p in range(N + 1)]
+    b = [beta[p] - s[p] for p in range(N + 1)]
     for p in range(1, N + 1):
-        alpha[p] = (1.0 - C) * a_old[p] + C * a_old[p - 1] - h * (a_old[p] + b_old[p])
+        alpha[p] = (1.0 - C) * g[p] + C * g[p - 1]
     for p in range(N):
-        beta[p] = (1.0 - C) * b_old[p] + C * b_old[p + 1] - h * (a_old[p] + b_old[p])
+        beta[p] = (1.0 - C) * b[p] + C * b[p + 1]
 
 
 def reference_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,

@@ -154,3 +154,41 @@ def test_damped_steady_state_is_a_fixed_point(C):
                         (g.N_a, g.N_a, g.N_t, g.N_t)):
         assert np.abs(a - a0).max() <= N * EPS * np.abs(a0).max()
     assert s.W_L == pytest.approx(W_L0, rel=1e-13) and s.V_0 == pytest.approx(V_0, rel=1e-12)
+
+
+def printed_scheme_family(alpha, beta, C, dt, k):
+    """(5.35a/b) as printed: the source S_p^n at the arrival node p (for the comparison)."""
+    h = 0.5 * k * dt
+    a, b = alpha.copy(), beta.copy()
+    alpha[1:] = (1.0 - C) * a[1:] + C * a[:-1] - h * (a[1:] + b[1:])
+    beta[:-1] = (1.0 - C) * b[:-1] + C * b[1:] - h * (a[:-1] + b[:-1])
+
+
+def grid_scale_energy(family, C, k=5.0, dt=1e-3, N=64, steps=2000):
+    """History of the sum of squares of the 2N independent invariants (alpha_1..N,
+    beta_0..N-1; the ends are reflections of them) for the alternating-velocity mode."""
+    p = np.arange(N + 1)
+    alpha = 1e-3 * (-1.0) ** p
+    beta = alpha.copy()
+    alpha[0], beta[N] = -beta[0], -alpha[N]
+    energy = [np.sum(alpha[1:] ** 2) + np.sum(beta[:-1] ** 2)]
+    for _ in range(steps):
+        family(alpha, beta, C, dt, k)
+        alpha[0] = -beta[0]        # energy-free ends: V = 0 at the top ...
+        beta[N] = -alpha[N]        # ... and at the bottom
+        energy.append(np.sum(alpha[1:] ** 2) + np.sum(beta[:-1] ** 2))
+    return np.array(energy)
+
+
+@pytest.mark.parametrize("C", [1.0, 0.7])
+def test_grid_scale_mode_is_not_amplified_by_damping(C):
+    """The alternating-sign velocity mode with damping k: with the source at the arrival
+    node (5.35 as printed) it grows at Courant 1 by 1 + k dt per step (e^{k t}); with the
+    source taken where the characteristic departs the stored energy never grows."""
+    from fmus.drillpipe.kernels import upwind_family
+    energy = grid_scale_energy(upwind_family, C)
+    assert np.all(np.diff(energy) <= 1e-15 * energy[0])
+    assert energy[-1] < 0.5 * energy[0]
+    if C == 1.0:
+        printed = grid_scale_energy(printed_scheme_family, C)
+        assert printed[-1] > 10.0 * printed[0]   # e^{2 k t} = e^{20}: the instability avoided
