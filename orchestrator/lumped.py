@@ -40,13 +40,13 @@ from numba import njit
 from scipy.optimize import brentq
 
 from fmus.bha_ast.kernels import ast_inverse_mass
-from fmus.bha_ast.spatial import (ast_lumped_step, ast_matrices, bm_lumped_step, bm_matrices,
-                                  normal_force)
+from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, ast_matrices, bm_lumped_step,
+                                  bm_matrices, normal_force)
 from fmus.bitrock.delay import delay_init, delay_step
 from fmus.bitrock.formation import Formation, formation_law
 from fmus.bitrock.laws import bit_constants
 from fmus.bitrock.profile import profile_for
-from fmus.common.validation import ParameterError, check_range
+from fmus.common.validation import ParameterError, check_choice, check_range
 from fmus.drillpipe.lumped import lumped_pipe_forces
 from orchestrator.dimensionless import table_2_1, table_b_1
 from orchestrator.presets import _M_B, _M_HP, SystemParams
@@ -63,10 +63,16 @@ PERTURBATION = 1e-4
 """Initial dimensionless perturbation of u, u_b, phi_b (Secs. 2.3.2-2.3.3)."""
 
 # Status codes of a run.
-OK, BIT_BOUNCE, DELAY_SHORT, PROX_FAILED, NON_FINITE = 0, 1, 2, 3, 4
+OK, BIT_BOUNCE, DELAY_SHORT, PROX_FAILED, NON_FINITE, BACKWARD = 0, 1, 2, 3, 4, 5
 _STATUS_TEXT = {OK: "completed", BIT_BOUNCE: "bit bounce (d_n < 0, excluded by the laws 2.6 / 4.9)",
                 DELAY_SHORT: "delay history too short (raise capacity)",
-                PROX_FAILED: "contact solve did not converge", NON_FINITE: "non-finite state"}
+                PROX_FAILED: "contact solve did not converge", NON_FINITE: "non-finite state",
+                BACKWARD: "backward rotation (Omega_b < 0, excluded by the laws 2.6 / 4.9)"}
+
+BACKWARD_MODES = ("stop", "no_cut")
+LAG_TOL = 1e-6
+"""Angle [rad] the bit must be behind its cut front to count as rotating backwards: far
+above the round-off of a torsional stick (~1e-17 rad/s), far below a blade angle."""
 
 # Recorded channels (end of step; step quantities are those held over the step).
 CHANNELS = ("t", "U_b", "V_b", "Phi_b", "Omega_b", "U", "V", "Phi", "Omega",
@@ -82,9 +88,10 @@ LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", 
 
 
 @njit(cache=True)
-def _run(ast, n_steps, dt, stride,
+def _run(ast, no_cut, n_steps, dt, stride,
          C_p, D, W_up, H_0, Omega_0, theta_c,
          Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, rho_1, rho_2, R, tol, max_iter,
+         max_sweeps,
          L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
          blade_angle, ring_t, ring_phi, ring_u, idx, dout,
          q, u, lam, H, gam, rec, acc, stop):
@@ -108,6 +115,8 @@ def _run(ast, n_steps, dt, stride,
             status = NON_FINITE
         elif dout[1] < 0.0:
             status = BIT_BOUNCE
+        elif dout[2] > LAG_TOL and not no_cut:
+            status = BACKWARD
         if status != OK:
             stop[0] = t_M
             stop[1] = U_b_M
@@ -121,17 +130,20 @@ def _run(ast, n_steps, dt, stride,
         W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(
             U_b_M, n * d_n, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
             u_tab, thz_tab, thx_tab)
+        if dout[2] > LAG_TOL:      # no_cut: blades behind the cut front cut nothing
+            W_c = 0.0
+            T_c = 0.0
         W_L, T_L = lumped_pipe_forces(C_p, D, W_up, H_0, Omega_0 * t_M + theta_c - Phi_L_M, u[0])
         V_b_B = u[ib]
         Om_b_B = u[nd - 1]
         if ast:
             sweeps, ok = ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b,
                                          W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
-                                         rho_2, tol, max_iter, q, u, lam, H, gam)
+                                         rho_2, tol, max_iter, max_sweeps, q, u, lam, H, gam)
         else:
             sweeps, ok = bm_lumped_step(dt, Minv, Wc, G, D_phi_a + D_phi_b, W_L, T_L, W_c, T_c,
-                                        W_f_max, f_ratio, rho_1, tol, max_iter, q, u, lam, H,
-                                        gam)
+                                        W_f_max, f_ratio, rho_1, tol, max_iter, max_sweeps, q, u,
+                                        lam, H, gam)
         finite = True
         for i in range(nd):
             finite = finite and np.isfinite(q[i]) and np.isfinite(u[i])
@@ -334,13 +346,19 @@ class LumpedResult:
 
 def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 1,
              perturbation: float = PERTURBATION, U_b_start: float = 0.0,
-             M_BHA: float = M_BHA, capacity: int = 1 << 16) -> LumpedResult:
+             M_BHA: float = M_BHA, capacity: int = 1 << 16,
+             backward: str = "stop") -> LumpedResult:
     """Run a chapter-2 or chapter-4 lumped system (presets.chapter2 / chapter4) to t_end.
 
     ``U_b_start``: depth of the bit's lowest point at t = 0 (negative: start inside the
     first layer, above its lower interface, so that the response settles in homogeneous
     rock before the layers begin, as Sec. 4.3.1 does).  ``record_every``: record every
     so many steps (the per-layer sums and the running integrals are exact at any stride).
+    ``backward``: what to do when the bit turns backwards (its angle more than LAG_TOL
+    behind the furthest angle reached), which the laws 2.6 / 4.9 exclude: "stop" the run
+    with status BACKWARD, or "no_cut": no cutting force and torque while the blades are
+    behind the cut front (as the transport model of chapter 5 does), the wear-flat laws
+    unchanged; d_n is then the frozen value of the delay model (fmus.bitrock.delay).
     """
     if s.bitrock.doc_model != "delay":
         raise ParameterError(f"BitRockParams.doc_model = {s.bitrock.doc_model!r}: the lumped "
@@ -349,6 +367,7 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     t_end = check_range("t_end", t_end, 0.0, lo_open=True)
     stride = int(check_range("record_every", record_every, 1))
     check_range("U_b_start", U_b_start)
+    check_choice("backward", backward, BACKWARD_MODES)
     nom = nominal_state(s, M_BHA)
     bit, bha = s.bitrock.bit, s.bha
     c = bit_constants(bit)
@@ -399,10 +418,10 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     acc = np.zeros((len(form.eps), len(LAYER_SUMS)))
     stop = np.zeros(7)
     status, done = _run(
-        ast, n_steps, dt, stride,
+        ast, backward == "no_cut", n_steps, dt, stride,
         s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, theta_c,
         Minv, Wc, G, bha.alpha, bha.K_b, bha.D_b, bha.D_phi_a, bha.D_phi_b, W_bs, rho_1, rho_2,
-        R, bha.prox_tol, bha.prox_max_iter,
+        R, bha.prox_tol, bha.prox_max_iter, MAX_SWEEPS,
         form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab,
         blade, *ring, idx, dout, q, u, lam, H, gam, rec, acc, stop)
     kept = done // stride + 1

@@ -36,6 +36,12 @@ from fmus.bha_ast.kernels import ast_omega_L, wearflat_prox
 # quadratic once close; 60 is far above the ~10 that 1e-15 relative accuracy takes.
 DISC_MAX_ITER = 60
 
+# Budget of block sweeps of contact_solve (chosen): when the bit sticks axially and
+# torsionally the wear-flat and stabilizer directions are parallel (2.3), their split is not
+# unique and Gauss-Seidel drifts slowly to one; the Theta = 90 deg BM run of chapter 2 at
+# 192 kN, 80 rpm needed 320 sweeps there (2 everywhere else).
+MAX_SWEEPS = 5000
+
 
 @njit(cache=True)
 def prox_disc(x0, x1, radius):
@@ -151,7 +157,7 @@ def _coupled(G, gam, lam, i, o, nb):
 
 
 @njit(cache=True)
-def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
+def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, lam):
     """All set-valued laws of one step together: wear-flat (2.16-2.17) and discs (2.26).
 
     gam = Wc^T v (contact velocities without contact forces), G the Delassus matrix.
@@ -160,12 +166,13 @@ def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
     other forces held.  A disc of radius 0 is skipped (lam stays 0).  Converged when a
     sweep changes lambda_a by at most tol W_f_max, lambda_t by tol f_ratio W_f_max and a
     disc force by tol rho.  Updates lam in place (its entry value is the first guess);
-    returns (sweeps, converged).  lam.shape[0] is 4 (BM) or 6 (AST).
+    returns (sweeps, converged) after at most max_sweeps sweeps; max_iter is the budget of
+    each wear-flat solve.  lam.shape[0] is 4 (BM) or 6 (AST).
     """
     nc = lam.shape[0]
     tol_a = tol * W_f_max
     tol_t = tol * f_ratio * W_f_max
-    for k in range(1, max_iter + 1):
+    for k in range(1, max_sweeps + 1):
         old_a = lam[0]
         old_t = lam[1]
         v_a = _coupled(G, gam, lam, 0, 0, 2)
@@ -187,12 +194,12 @@ def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
             lam[o + 1] = l1
         if done:
             return k, True
-    return max_iter, False
+    return max_sweeps, False
 
 
 @njit(cache=True)
-def moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, u, lam,
-                  gam):
+def moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps,
+                  u, lam, gam):
     """Velocity update (B.34): u <- u + dt M^-1 (H + Wc lam) with lam from :func:`contact_solve`.
 
     ``gam`` (nc) is work space.  Returns (sweeps, converged).
@@ -208,7 +215,8 @@ def moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol, max_i
         for a in range(ndof):
             s += Wc[a, i] * u[a]
         gam[i] = s
-    sweeps, ok = contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam)
+    sweeps, ok = contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter,
+                               max_sweeps, lam)
     for a in range(ndof):
         s = 0.0
         for b in range(ndof):
@@ -222,7 +230,7 @@ def moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol, max_i
 
 @njit(cache=True)
 def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
-                   tol, max_iter, q, u, lam, H, gam):
+                   tol, max_iter, max_sweeps, q, u, lam, H, gam):
     """One Moreau-midpoint step of the lumped BM model, eqs. (2.2)-(2.3) / (4.27)-(4.31).
 
     q = [U_b, Phi_b], u = [V_b, Omega_b], Minv = diag(1/M, 1/I), Wc from
@@ -237,7 +245,7 @@ def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
     H[0] = W_L - W_c
     H[1] = T_L - T_c - D_phi * u[1]
     sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, 0.0, tol,
-                               max_iter, u, lam, gam)
+                               max_iter, max_sweeps, u, lam, gam)
     q[0] += h * u[0]
     q[1] += h * u[1]
     return sweeps, ok
@@ -245,7 +253,8 @@ def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
 
 @njit(cache=True)
 def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_L, T_L, W_c,
-                    T_c, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, q, u, lam, H, gam):
+                    T_c, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, q, u, lam,
+                    H, gam):
     """One Moreau-midpoint step of the lumped AST model, eqs. (2.4)-(2.5) / (4.32)-(4.38).
 
     q = [U, U_b, Phi_b], u = [V, V_b, Omega_b]; Minv from
@@ -266,7 +275,7 @@ def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_
     H[1] = F_s + W_bs - W_c - T_a / alpha
     H[2] = T_a - T_c - D_phi_b * u[2]
     sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol,
-                               max_iter, u, lam, gam)
+                               max_iter, max_sweeps, u, lam, gam)
     q[0] += h * u[0]
     q[1] += h * u[1]
     q[2] += h * u[2]
