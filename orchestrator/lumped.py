@@ -51,9 +51,10 @@ from fmus.drillpipe.lumped import lumped_pipe_forces
 from orchestrator.dimensionless import table_2_1, table_b_1
 from orchestrator.presets import _M_B, _M_HP, SystemParams
 
-DT = 1e-3
-"""Default time step [s]: the KPIs of chapters 2 and 4 change by < 1% when it is halved
-(tests/lumped/test_lumped_convergence.py)."""
+DT = 2e-3
+"""Default time step [s]: the chapter-2 cycle-averaged ROP and efficiency at 192 kN, 80 rpm
+are within 0.5% of their dt = 2.5e-4 values (BM 0.1%, AST 0.4%; at 4e-3 the AST is 1% off),
+see tests/lumped/test_lumped_performance.py::test_kpis_converge_in_dt."""
 
 M_BHA = _M_HP + _M_B
 """Mass of the BHA resting on the borehole wall in (2.19): heavy pipe and BHA below the AST,
