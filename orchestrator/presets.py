@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 from fmus.bha_ast.params import BHAParams
 from fmus.bha_ast.stabilizer_params import StabilizerParams
 from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from fmus.bitrock.transport import n_theta_courant_one
 from fmus.drillpipe.lumped_params import LumpedPipeParams
 from fmus.drillpipe.params import DrillPipeParams, RigInputs
 
@@ -103,15 +104,20 @@ def chapter5(model: str = "AST", L: float = 1000.0, rock: float = 120e6, H_0: fl
     Nominal point (Sec. 5.4): L = 1000 m (chosen among {700, 1000, 1500}), H_0 = 56.6 kN,
     60 rpm, eps = sigma = 120 MPa.  Bit: Table B.2 with b = 22.2 mm as in chapter 4
     (chosen: chapter 5 prints no bit height).  k_a, k_t, mu: not printed (see the
-    DrillPipeParams and RockLayer defaults and the calibration note in the README).
+    DrillPipeParams and RockLayer defaults: calibrated, bench/calibrate_chapter5.py).
+    The cut surface gets the largest cell count with Courant number <= 1 at this speed
+    (transport.n_theta_courant_one), so each operating point transports with C ~ 1.
     """
     bit = BitParams(n=6, zeta=0.625, l_n=1.2e-3, a=0.108, b=0.0222, profile="parabolic")
     layer = RockLayer(epsilon=rock, sigma=rock)
+    pipe = DrillPipeParams(L=L)
+    Omega_0 = rpm * RPM
     return SystemParams(
-        name="chapter5", pipe=DrillPipeParams(L=L),
+        name="chapter5", pipe=pipe,
         bha=BHAParams(model=model, M_a=_M_HP, I_a=_I_HP, M_b=_M_B, I_b=_I_B),
-        bitrock=BitRockParams(bit=bit, layers=(layer,), doc_model="transport"),
-        rig=RigInputs(H_0=H_0, Omega_0=rpm * RPM))
+        bitrock=BitRockParams(bit=bit, layers=(layer,), doc_model="transport",
+                              n_theta=n_theta_courant_one(Omega_0, bit.n, pipe.dt)),
+        rig=RigInputs(H_0=H_0, Omega_0=Omega_0))
 
 
 PRESETS = {"chapter2": chapter2, "chapter4": chapter4, "chapter5": chapter5}

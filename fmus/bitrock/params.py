@@ -44,7 +44,8 @@ class RockLayer(Validated):
 
     epsilon: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=0.0, lo_open=True)
     sigma: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=0.0, lo_open=True)
-    mu: float = param(0.6, "-", "chosen: see presets.chapter5 (not printed for chapter 5)", lo=0.0)
+    mu: float = param(1.0, "-", "calibrated for chapter 5 (not printed): see "
+                      "fmus.drillpipe.params and bench/calibrate_chapter5.py", lo=0.0)
     thickness: float = param(math.inf, "m", "chosen: unbounded (homogeneous rock)", lo=0.0,
                              lo_open=True, allow_inf=True)
 

@@ -7,6 +7,16 @@ from dataclasses import dataclass
 from fmus.common.validation import Validated, param
 
 
+# k_a, k_t (and the rock's mu) are not printed for chapter 5 (parameters.md).  Chosen by
+# bench/calibrate_chapter5.py: at the nominal point (H_0 = 56.6 kN, 60 rpm, L = 1000 m,
+# eps = sigma = 120 MPa) the BM model shows the axial stick-slip limit cycle of Fig. 5.7
+# without bit bounce for k_a = k_t >= 0.35 1/s with mu >= 0.8 (and k >= 0.7 with
+# mu = 0.6); below that it rattles with bit bounce.  The defaults sit inside that region
+# (k = 0.5 1/s, mu = 1.0); the AST outcomes were not used to choose them.
+_CALIBRATED = ("calibrated: interior of the region where the nominal BM shows axial "
+               "stick-slip without bit bounce (bench/calibrate_chapter5.py)")
+
+
 @dataclass(frozen=True)
 class DrillPipeParams(Validated):
     """Drill pipe of length L (Table B.3; chapter 5 varies L in {700, 1000, 1500} m).
@@ -21,8 +31,8 @@ class DrillPipeParams(Validated):
     L: float = param(1000.0, "m", "Sec. 5.4 (L in {700, 1000, 1500} m)", lo=0.0, lo_open=True)
     r_po: float = param(0.067, "m", "Table B.3", lo=0.0, lo_open=True)
     r_pi: float = param(0.056, "m", "Table B.3", lo=0.0)
-    k_a: float = param(0.1, "1/s", "chosen: see presets.chapter5", lo=0.0)
-    k_t: float = param(0.1, "1/s", "chosen: see presets.chapter5", lo=0.0)
+    k_a: float = param(0.5, "1/s", _CALIBRATED, lo=0.0)
+    k_t: float = param(0.5, "1/s", _CALIBRATED, lo=0.0)
     dt: float = param(1e-3, "s", "chosen: PDE time step; see drillpipe.grid", lo=0.0, lo_open=True)
 
     def _check(self):

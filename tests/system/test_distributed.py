@@ -17,37 +17,49 @@ def stable_case(model):
     return dc.replace(s, bitrock=dc.replace(s.bitrock, layers=(rock,)))
 
 
-@pytest.mark.parametrize("model", ["BM", "AST"])
-def test_steady_state_is_a_fixed_point(model):
-    """Started exactly on the steady state of Appendix C.1 (no perturbation), the whole
-    PDE-ODE-PDE scheme stays there: drift in units of round-off of each signal."""
-    s = chapter5(model=model)
-    m = initial_model(s, dV_b=0.0)
-    ss = m.steady
-    r = simulate(m, 5.0, 0.01)
-    assert r.ok, r.message
-    v = r.values
-    eps = np.finfo(float).eps
-    # 5000 steps; each step adds at most a few ulps (sums of a handful of terms)
-    budget = 5000 * 16 * eps
-    assert np.max(np.abs(v["bha.V_b"] / ss.V_0 - 1)) < budget
-    assert np.max(np.abs(v["bha.Omega_b"] / ss.Omega_0 - 1)) < budget
-    assert np.max(np.abs(v["pipe.W_L"] / ss.W_L0 - 1)) < budget
-    assert np.max(np.abs(v["bitrock.W_c"] / ss.W_c0 - 1)) < budget
-    assert np.max(np.abs(v["bha.W_f"] / ss.W_f0 - 1)) < budget
+def stable_case(model):
+    """An operating point where the steady state is stable (the decay test below shows
+    it): 480 rpm with strong distributed damping k_a = k_t = 10 1/s.  At the nominal point
+    (60 rpm, k = 0.5 1/s) it is unstable: round-off grows into the limit cycle."""
+    s = chapter5(model=model, rpm=480.0)
+    return dc.replace(s, pipe=dc.replace(s.pipe, k_a=10.0, k_t=10.0))
 
 
 @pytest.mark.parametrize("model", ["BM", "AST"])
 def test_perturbation_decays_where_the_steady_state_is_stable(model):
-    """At a stable operating point a small perturbation dies out (the case for the fixed
-    point above to be meaningful as an attractor, not only an equilibrium)."""
-    s = stable_case(model)
-    m = initial_model(s, dV_b=1e-4)
-    r = simulate(m, 30.0, 0.01)
+    m = initial_model(stable_case(model), dV_b=1e-4)
+    r = simulate(m, 20.0, 0.01)
     assert r.ok, r.message
     dev = np.abs(r.values["bha.V_b"] - m.steady.V_0)
-    early, late = dev[r.time < 2].max(), dev[r.time > 25].max()
-    assert late < 1e-3 * early
+    early, late = dev[r.time < 2].max(), dev[r.time > 15].max()
+    assert late < 1e-6 * early
+
+
+@pytest.mark.parametrize("model", ["BM", "AST"])
+def test_steady_state_is_a_fixed_point(model):
+    """Started exactly on the steady state of Appendix C.1 (no perturbation) at the stable
+    point, the whole PDE-ODE-PDE scheme stays there to round-off."""
+    m = initial_model(stable_case(model), dV_b=0.0)
+    ss = m.steady
+    r = simulate(m, 20.0, 0.01)
+    assert r.ok, r.message
+    v = r.values
+    # round-off of one step is a few ulps of each signal; a stable scheme does not
+    # accumulate it beyond a small multiple (no growth: 1e3 ulps over 20000 steps)
+    tol = 1e3 * np.finfo(float).eps
+    for name, ref in (("bha.V_b", ss.V_0), ("bha.Omega_b", ss.Omega_0), ("pipe.W_L", ss.W_L0),
+                      ("pipe.T_L", ss.T_L0), ("bitrock.W_c", ss.W_c0), ("bha.W_f", ss.W_f0)):
+        assert np.max(np.abs(v[name] / ref - 1.0)) < tol, name
+
+
+def test_round_off_grows_where_the_steady_state_is_unstable():
+    """The counter-case: at the nominal point the same exact start leaves the steady state
+    (the instability of Sec. 5.4.1.1 grows from round-off into the limit cycle)."""
+    m = initial_model(chapter5(model="BM"), dV_b=0.0)
+    r = simulate(m, 40.0, 0.01)
+    dev = np.abs(r.values["bha.V_b"] / m.steady.V_0 - 1.0)
+    assert dev[r.time < 1].max() < 1e-12
+    assert dev[r.time > 30].max() > 0.5
 
 
 def test_records_on_the_output_grid():

@@ -1,0 +1,49 @@
+"""Run BM and AST at one chapter-5 operating point and compute their KPIs (Sec. 5.4)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from orchestrator.distributed import initial_model, simulate
+from orchestrator.kpis import KPIs, compute_kpis
+from orchestrator.presets import chapter5
+from orchestrator.results import RunResult
+
+T_END = 80.0    # s: chosen, the limit cycle of the nominal point is settled after ~20 s
+T_START = 40.0  # s: start of the averaging window (whole limit cycles of ~2.5-3 s)
+
+
+def run_kpis(result: RunResult, a: float, t_start: float = T_START) -> KPIs:
+    """The KPIs of a chapter-5 run record (monolithic or co-simulation column names)."""
+    v = result.values
+    return compute_kpis(result.time, v["bha.V_b"], v["bha.Omega_b"], v["bitrock.d"],
+                        v["bitrock.W_c"], v["bha.W_f"], v["bitrock.T_c"], v["bha.T_f"],
+                        v["pipe.T_L"], a, t_start)
+
+
+def stick_fraction(result: RunResult, t_start: float = T_START) -> float:
+    """Share of the window in axial stick (V_b = 0 exactly: the prox holds the bit)."""
+    w = result.time >= t_start
+    return float(np.mean(result.values["bha.V_b"][w] == 0.0))
+
+
+def compare_models(t_end: float = T_END, dt_out: float = 0.001, **point) -> dict:
+    """BM and AST runs at the operating point ``point`` (chapter5 keywords) and their KPIs."""
+    out = {}
+    for model in ("BM", "AST"):
+        system = chapter5(model=model, **point)
+        result = simulate(initial_model(system), t_end, dt_out)
+        out[model] = dict(system=system, result=result,
+                          kpis=run_kpis(result, system.bitrock.bit.a) if result.ok else None)
+    return out
+
+
+def kpi_table(runs: dict) -> list[dict]:
+    """Rows (KPI, BM, AST, AST/BM) for reports."""
+    rows = []
+    bm, ast = runs["BM"]["kpis"], runs["AST"]["kpis"]
+    for f in dataclasses.fields(KPIs):
+        b, a = getattr(bm, f.name), getattr(ast, f.name)
+        rows.append(dict(kpi=f.name, BM=b, AST=a, ratio=a / b if b else float("nan")))
+    return rows
