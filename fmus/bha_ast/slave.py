@@ -14,7 +14,7 @@ from __future__ import annotations
 from fmus.bha_ast.params import BHAParams
 from fmus.bha_ast.stepper import BHAStepError, BHAStepper
 from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import substep_count
+from fmus.common.substeps import substep_count, warm_up
 
 _INPUTS = ("W_L", "T_L", "W_c", "T_c", "W_f_max", "f_ratio")
 
@@ -29,6 +29,7 @@ class BHAComponent:
         self.bha = BHAStepper(p, V_b=V, V_L=V, Omega_b=params["Omega_init"],
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
                               W_f=params["W_f_init"], T_f=params["T_f_init"])
+        warm_up(self, self.dt, dict.fromkeys(_INPUTS, 0.0))
 
     def step(self, t, dt, inputs):
         m, message = substep_count("bha_ast", t, dt, self.dt)

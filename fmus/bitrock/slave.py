@@ -18,7 +18,7 @@ import math
 from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
 from fmus.bitrock.stepper import BitRockStepper
 from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import substep_count
+from fmus.common.substeps import substep_count, warm_up
 from fmus.common.validation import ParameterError
 
 _ROCK = RockLayer()
@@ -48,6 +48,8 @@ class BitRockComponent:
         self.dt = params["dt"]
         self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"])
         self.W_b, self.T_b, self.mse = self.br.report(0.0, 0.0)
+        warm_up(self, self.dt, dict(V_b=params["V_ss"], Omega_b=params["Omega_ss"], U_b=0.0,
+                                    Phi_b=0.0, W_f=0.0, T_f=0.0))
 
     def step(self, t, dt, inputs):
         m, message = substep_count("bitrock", t, dt, self.dt)

@@ -1,5 +1,7 @@
-"""Sub-stepping of a component inside a macro step: whole numbers of internal steps."""
+"""Stepping helpers of the component adapters: sub-steps inside a macro step, warm-up."""
 from __future__ import annotations
+
+import copy
 
 
 def substep_count(component: str, t: float, macro: float, internal: float) -> tuple[int, str]:
@@ -10,3 +12,13 @@ def substep_count(component: str, t: float, macro: float, internal: float) -> tu
         return 0, (f"{component} at t = {t!r} s: macro step {macro!r} s is not a whole number "
                    f"of its internal step dt = {internal!r} s; allowed: k * dt, k >= 1")
     return m, ""
+
+
+def warm_up(component, dt: float, inputs: dict) -> None:
+    """Compile the component's step kernels now (exitInitializationMode), not in the first
+    doStep: take one step of length dt with ``inputs`` on a deep copy and drop the copy.
+
+    An FMU extracted to a new folder has no numba cache, so the first call compiles;
+    doing it here keeps compilation out of the stepping loop (and its timing).
+    """
+    copy.deepcopy(component).step(0.0, dt, inputs)

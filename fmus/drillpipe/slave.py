@@ -10,7 +10,7 @@ of PDE steps dt, taken with the inputs held.
 from __future__ import annotations
 
 from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import substep_count
+from fmus.common.substeps import substep_count, warm_up
 from fmus.drillpipe.params import DrillPipeParams
 from fmus.drillpipe.stepper import NonFiniteStateError, PipeStepper
 
@@ -22,6 +22,8 @@ class PipeComponent:
         p = build_params(DrillPipeParams, params)
         self.pipe = PipeStepper.from_steady_state(p, params["V_ss"], params["H_ss"],
                                                   params["Omega_ss"], params["T0_ss"])
+        warm_up(self, self.pipe.grid.dt, dict(V_L=params["V_ss"], Omega_L=params["Omega_ss"],
+                                              H_0=params["H_ss"], Omega_0=params["Omega_ss"]))
 
     def step(self, t, dt, inputs):
         m, message = substep_count("drillpipe", t, dt, self.pipe.grid.dt)
