@@ -23,9 +23,14 @@ def run_kpis(result: RunResult, a: float, t_start: float = T_START) -> KPIs:
 
 
 def stick_fraction(result: RunResult, t_start: float = T_START) -> float:
-    """Share of the window in axial stick (V_b = 0 exactly: the prox holds the bit)."""
+    """Share of the window in axial stick: |V_b| below 1e-9 m/s.
+
+    In stick the prox cancels the free velocity, V_b = v_a + G_aa lambda_a, to round-off
+    (~1e-15 m/s at these forces); 1e-9 m/s is far above that and far below any slip
+    velocity of the limit cycle (mm/s).
+    """
     w = result.time >= t_start
-    return float(np.mean(result.values["bha.V_b"][w] == 0.0))
+    return float(np.mean(np.abs(result.values["bha.V_b"][w]) < 1e-9))
 
 
 def compare_models(t_end: float = T_END, dt_out: float = 0.001, **point) -> dict:
