@@ -48,6 +48,9 @@ class BHAStepper:
             self.q = np.array([U_b, Phi_b], dtype=float)
             self.u = np.array([V_b, Omega_b], dtype=float)
         self.lam = np.array([-W_f, -T_f], dtype=float)
+        p = params
+        self._constants = ((self.Minv, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, p.M_a * p.g,
+                            p.M_b * p.g) if self.ast else (p.M, p.I, p.D_phi, p.M * p.g))
         self._saved = (self.q.copy(), self.u.copy(), self.lam.copy())
         self._t_base = float(t0)
         self._dt = 0.0
@@ -59,38 +62,44 @@ class BHAStepper:
     def step(self, dt: float, W_L: float, T_L: float, W_c: float, T_c: float,
              W_f_max: float, f_ratio: float) -> None:
         """Advance one step of length dt (5.36-5.41); raise BHAStepError on failure."""
-        inputs = dict(dt=dt, W_L=W_L, T_L=T_L, W_c=W_c, T_c=T_c, W_f_max=W_f_max, f_ratio=f_ratio)
-        bad = [f"{k} = {v!r} is not finite" for k, v in inputs.items() if not math.isfinite(v)]
-        if dt <= 0.0:
-            bad.append(f"dt = {dt!r} must be > 0")
-        bad += [f"{k} = {inputs[k]!r} must be >= 0" for k in ("W_f_max", "f_ratio") if inputs[k] < 0.0]
-        if bad:
-            self._fail("invalid input " + ", ".join(bad))
-        p = self.params
+        # one sum is finite iff every term is (an overflow to inf also lands in the check)
+        if not (math.isfinite(dt + W_L + T_L + W_c + T_c + W_f_max + f_ratio)
+                and dt > 0.0 and W_f_max >= 0.0 and f_ratio >= 0.0):
+            self._reject(dt=dt, W_L=W_L, T_L=T_L, W_c=W_c, T_c=T_c, W_f_max=W_f_max,
+                         f_ratio=f_ratio)
         for saved, now in zip(self._saved, (self.q, self.u, self.lam)):
             saved[:] = now
+        tol, max_iter = self.params.prox_tol, self.params.prox_max_iter
         if self.ast:
-            n_iter, ok = kernels.ast_step(
-                dt, self.Minv, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, p.M_a * p.g, p.M_b * p.g,
-                W_L, T_L, W_c, T_c, W_f_max, f_ratio, p.prox_tol, p.prox_max_iter,
-                self.q, self.u, self.lam)
+            n_iter, ok = kernels.ast_step(dt, *self._constants, W_L, T_L, W_c, T_c, W_f_max,
+                                          f_ratio, tol, max_iter, self.q, self.u, self.lam)
         else:
-            n_iter, ok = kernels.bm_step(
-                dt, p.M, p.I, p.D_phi, p.M * p.g, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
-                p.prox_tol, p.prox_max_iter, self.q, self.u, self.lam)
+            n_iter, ok = kernels.bm_step(dt, *self._constants, W_L, T_L, W_c, T_c, W_f_max,
+                                         f_ratio, tol, max_iter, self.q, self.u, self.lam)
+        p = self.params
         self.n_iter, self.converged = int(n_iter), bool(ok)
         if not ok:
             self._restore()
             self._fail(f"wear-flat prox (5.40) not converged in {n_iter} iterations "
                        f"(tol {p.prox_tol:g}) with W_L = {W_L!r}, T_L = {T_L!r}, W_c = {W_c!r}, "
                        f"T_c = {T_c!r}, W_f_max = {W_f_max!r}, f_ratio = {f_ratio!r}, dt = {dt!r}")
-        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.u))):
+        q, u = self.q, self.u   # one finite sum of the (2 or 3) coordinates and velocities
+        if not math.isfinite(q.item(0) + q.item(1) + q.item(-1) + u.item(0) + u.item(1)
+                             + u.item(-1)):
             state = self._describe()
             self._restore()
             self._fail(f"non-finite state after the step ({state})")
         if dt != self._dt:
             self._t_base, self._dt, self._n = self.t, dt, 0
         self._n += 1
+
+    def _reject(self, **inputs):
+        bad = [f"{k} = {v!r} is not finite" for k, v in inputs.items() if not math.isfinite(v)]
+        if inputs["dt"] <= 0.0:
+            bad.append(f"dt = {inputs['dt']!r} must be > 0")
+        bad += [f"{k} = {inputs[k]!r} must be >= 0" for k in ("W_f_max", "f_ratio")
+                if inputs[k] < 0.0]
+        self._fail("invalid input " + ", ".join(bad))
 
     def _restore(self):
         for saved, now in zip(self._saved, (self.q, self.u, self.lam)):
