@@ -1,0 +1,1 @@
+"""Parameter studies: specifications, Dask execution, results store, figures and report."""

@@ -1,0 +1,202 @@
+"""Running a study on Dask distributed: one task per run, results written as they finish.
+
+:func:`execute` is the task: a pure function of its :class:`RunTask` (the runs draw no
+random numbers; the initial perturbations are fixed by the solvers), returning the
+store row and the kept time series.  :func:`run_study` submits the runs missing from
+the store to a Dask cluster (a LocalCluster by default, or the scheduler at
+``scheduler``) and writes each result as it arrives, so a study killed at any moment
+restarts where it stopped.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from fmus.common.validation import ParameterError
+from orchestrator.studies.spec import KPI_NAMES, RunTask, StudySpec
+from orchestrator.studies.store import Store
+
+LUMPED_SERIES = ("t", "U_b", "V_b", "Omega_b", "W_c", "T_c", "W_f", "T_f", "d_n", "k", "T_L",
+                 "W_L")
+DISTRIBUTED_SERIES = ("bha.V_b", "bha.Omega_b", "bha.W_f", "bha.T_f", "bitrock.d",
+                      "bitrock.W_c", "bitrock.T_c", "pipe.T_L", "pipe.W_L", "pipe.T_0")
+
+
+def _nan_kpis(family: str) -> dict:
+    return {k: math.nan for k in KPI_NAMES[family]}
+
+
+def _chapter2(task: RunTask):
+    from orchestrator.lumped import simulate
+    from orchestrator.lumped_kpis import cycle_kpis
+
+    s = task.settings
+    r = simulate(task.system, s["t_end"], dt=s["dt"])
+    row = dict(status="ok" if r.ok else "stopped", message=r.message, valid=r.ok)
+    kpis = _nan_kpis("chapter2")
+    if r.ok:
+        k = cycle_kpis(r, s["t_start"])
+        kpis.update({name: float(getattr(k, name)) for name in kpis})
+    return row, kpis, r.record, "t"
+
+
+def _chapter4(task: RunTask):
+    from orchestrator.lumped import nominal_state, simulate
+    from orchestrator.lumped_kpis import interbedded_kpis
+
+    s, system = task.settings, task.system
+    V_0 = nominal_state(system).V_0
+    r = simulate(system, s["t_end"], dt=s["dt"], U_b_start=-s["settle"] * V_0,
+                 backward=s["backward"])
+    row = dict(status="ok" if r.ok else "stopped", message=r.message, valid=r.ok)
+    kpis = _nan_kpis("chapter4")
+    try:
+        k = interbedded_kpis(r)
+    except ParameterError as err:        # fewer than two complete layer types
+        row["message"] += f"; no layer KPIs: {err}"
+        row["valid"] = False
+        return row, kpis, r.record, "t"
+    soft, hard = (0, 1) if k["types"][0][0] < k["types"][1][0] else (1, 0)
+    kpis.update(rop=k["rop"], efficiency=k["eta"], n_layers=float(k["n_layers"]),
+                rop_soft=k["per_type"]["rop"][soft], rop_hard=k["per_type"]["rop"][hard],
+                efficiency_soft=k["per_type"]["eta"][soft],
+                efficiency_hard=k["per_type"]["eta"][hard],
+                **{name: k[name] for name in ("E", "S", "Tf_ratio", "P_f", "Wc_ratio", "Wf_ratio")})
+    return row, kpis, r.record, "t"
+
+
+def _chapter5_result(task: RunTask):
+    s = task.settings
+    if task.solver == "monolithic":
+        from orchestrator.distributed import initial_model, simulate
+        return simulate(initial_model(task.system), s["t_end"], s["dt_out"])
+    from orchestrator.drillstring import system_description
+    from orchestrator.master import simulate
+    from orchestrator.system import parse_system
+
+    if task.fmu_dir is None:
+        raise ParameterError("solver = 'cosim' needs the FMU folder (run_study builds it)")
+    desc = system_description(task.system, task.fmu_dir, s["t_end"])
+    return simulate(parse_system(desc))
+
+
+def _chapter5(task: RunTask):
+    from orchestrator.nominal import run_kpis, stick_fraction
+
+    r = _chapter5_result(task)
+    bounce = int(r.metadata.get("bounce_steps", 0))
+    row = dict(status=r.status, message=r.message, valid=r.ok and bounce == 0,
+               bounce_steps=bounce)
+    kpis = _nan_kpis("chapter5")
+    if r.ok:
+        k = run_kpis(r, task.system.bitrock.bit.a, task.settings["t_start"])
+        kpis.update(k.as_dict(), stick_fraction=stick_fraction(r, task.settings["t_start"]))
+    if bounce and r.ok:
+        row["message"] = (f"bit bounce in {bounce} steps (d < 0: outside the laws' validity)")
+    record = {"t": r.time, **{name: r.values[name] for name in DISTRIBUTED_SERIES}}
+    return row, kpis, record, "t"
+
+
+_FAMILY = {"chapter2": _chapter2, "chapter4": _chapter4, "chapter5": _chapter5}
+
+
+def execute(task: RunTask) -> tuple[dict, pd.DataFrame | None]:
+    """Run one task: (store row, kept time series or None).
+
+    The row holds the key, the grid point, the full parameter set (JSON), status,
+    message, ``valid`` (completed, and for chapter 5 no bit-bounce step), the selected
+    KPIs (NaN when the run did not give them) and the wall time.
+    """
+    t0 = time.perf_counter()
+    row, kpis, record, t_name = _FAMILY[task.family](task)
+    out = dict(key=task.key, index=task.index, family=task.family, solver=task.solver,
+               point=json.dumps(task.point, sort_keys=True),
+               params=json.dumps(dict(system=dataclasses.asdict(task.system),
+                                      settings=task.settings), sort_keys=True, default=repr),
+               bounce_steps=row.pop("bounce_steps", 0), **row,
+               **{k: float(kpis[k]) for k in task.kpis})
+    out["wall_s"] = time.perf_counter() - t0
+    series = None
+    if task.series_every is not None:
+        names = LUMPED_SERIES if task.family != "chapter5" else ("t",) + DISTRIBUTED_SERIES
+        t = np.asarray(record[t_name])
+        step = max(1, round(task.series_every / (t[1] - t[0]))) if t.size > 1 else 1
+        series = pd.DataFrame({n: np.asarray(record[n])[::step] for n in names if n in record})
+    return out, series
+
+
+def _client(scheduler: str | None, n_workers: int | None, processes: bool):
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=processes,
+                           dashboard_address=":0")
+    return Client(cluster), cluster
+
+
+def _build_fmus(store: Store) -> str:
+    from orchestrator.build import build_all
+
+    fmu_dir = store.path / "fmus"
+    if not all((fmu_dir / f).exists() for f in ("DrillPipe.fmu", "BitRock.fmu", "BhaAst.fmu")):
+        build_all(fmu_dir)
+    return str(fmu_dir)
+
+
+def run_study(spec: StudySpec, store_path, scheduler: str | None = None,
+              n_workers: int | None = None, client=None, processes: bool = True,
+              progress: bool = True) -> dict:
+    """Run the grid points of ``spec`` missing from the store at ``store_path``.
+
+    The cluster: ``client`` if given, else the scheduler at ``scheduler``, else a new
+    LocalCluster of ``n_workers`` single-threaded workers (processes unless
+    ``processes=False``).  Every run's row (and series) is written atomically as soon as
+    it returns.  Returns counts {"total", "done_before", "ran", "failed", "wall_s"}.
+    """
+    store = Store(store_path)
+    store.write_spec(spec)
+    fmu_dir = _build_fmus(store) if spec.solver == "cosim" else None
+    tasks = spec.tasks(fmu_dir)
+    done = store.keys()
+    pending, seen = [], set(done)
+    for t in tasks:
+        if t.key not in seen:
+            seen.add(t.key)
+            pending.append(t)
+    counts = dict(total=len({t.key for t in tasks}), done_before=len(done & {t.key for t in tasks}),
+                  ran=0, failed=0, wall_s=0.0)
+    if not pending:
+        return counts
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    created = client is None
+    if created:
+        client, cluster = _client(scheduler, n_workers, processes)
+    t0 = time.perf_counter()
+    try:
+        futures = [client.submit(execute, t, key=f"run-{t.key}", pure=True) for t in pending]
+        bar = tqdm(total=counts["total"], initial=counts["done_before"], unit="run",
+                   desc=spec.name, disable=not progress)
+        for fut in as_completed(futures):
+            row, series = fut.result()
+            store.write_run(row, series)
+            counts["ran"] += 1
+            counts["failed"] += not row["valid"]
+            bar.update(1)
+            fut.release()
+        bar.close()
+    finally:
+        if created:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    counts["wall_s"] = time.perf_counter() - t0
+    return counts
