@@ -1,0 +1,63 @@
+"""Speed of the chapter-5 solvers, ratios from one run (the machine is shared and noisy).
+
+Prints the simulated-time / wall-time ratio of
+- the monolithic solver at L = 1000 m on the default grid (dt = 1 ms; goal >= 1500),
+- the co-simulation of the three FMUs by the project's master at macro step = PDE step
+  (goal >= 30) and at 10 x the PDE step,
+and the per-step cost split of the co-simulation: time inside doStep (kernels, adapters,
+pythonfmu) against the FMI get/set calls and the master's own loop.
+Run: python3 bench/bench_chapter5.py   (about 30 s; FMUs are built into a temp folder)
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from orchestrator.build import build_all
+from orchestrator.distributed import initial_model, simulate
+from orchestrator.drillstring import system_description
+from orchestrator.master import format_timing, simulate as cosimulate
+from orchestrator.presets import chapter5
+from orchestrator.system import parse_system
+
+
+def monolithic_ratio(model: str, t_end: float = 100.0) -> float:
+    system = chapter5(model=model)
+    simulate(initial_model(system), 0.01)                 # compile / load the cache
+    model_state = initial_model(system)
+    t0 = time.perf_counter()
+    simulate(model_state, t_end, 0.01)
+    return t_end / (time.perf_counter() - t0)
+
+
+def cosim_ratio(fmu_dir: Path, model: str, macro: float, t_end: float):
+    data = system_description(chapter5(model=model), fmu_dir, t_end, macro_step=macro)
+    result = cosimulate(parse_system(data))
+    assert result.ok, result.message
+    return t_end / result.timing["total"], result.timing
+
+
+def main() -> None:
+    print("monolithic solver, L = 1000 m, dt = 1 ms (goal >= 1500):")
+    for model in ("BM", "AST"):
+        print(f"  {model}: simulated/wall = {monolithic_ratio(model):.0f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        fmus = Path(tmp)
+        build_all(fmus)
+        for macro, t_end, goal in ((1e-3, 5.0, " (goal >= 30)"), (1e-2, 20.0, "")):
+            print(f"co-simulation, macro step {macro * 1e3:g} ms{goal}:")
+            for model in ("BM", "AST"):
+                ratio, timing = cosim_ratio(fmus, model, macro, t_end)
+                print(f"  {model}: simulated/wall = {ratio:.1f}")
+            steps = t_end / macro
+            inside = sum(t["do_step"] for k, t in timing.items() if k != "total")
+            fmi = sum(t["get"] + t["set"] for k, t in timing.items() if k != "total")
+            loop = timing["total"] - inside - fmi
+            print(f"  per macro step (AST): doStep {inside / steps * 1e6:.1f} us, FMI get/set "
+                  f"{fmi / steps * 1e6:.1f} us, master loop {loop / steps * 1e6:.1f} us")
+            print("  " + format_timing(timing).replace("\n", "\n  "))
+
+
+if __name__ == "__main__":
+    main()
