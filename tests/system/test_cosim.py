@@ -114,3 +114,94 @@ def test_failing_component_stops_the_run_and_keeps_results(drill_fmus):
     assert r.status == "failed"
     assert "bha" in r.message and "fmi2Discard" in r.message and "prox" in r.message, r.message
     assert 1 < len(r.time) < 1001
+
+
+def _pipe_instance(fmu_path, unzip, name, start):
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    f.instantiate()
+    return f, vr
+
+
+def _run_pipe(f, vr, start, steps, V_L):
+    f.setupExperiment(startTime=0.0)
+    f.setReal([vr[k] for k in start], list(start.values()))
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    out = []
+    for k in range(steps):
+        f.setReal([vr["V_L"]], [V_L])
+        f.doStep(k * 1e-3, 1e-3)
+        out.append(f.getReal([vr["W_L"], vr["T_L"]]))
+    return np.array(out)
+
+
+def test_two_pipe_instances_in_one_process_and_reset(drill_fmus):
+    """Two instances of the pipe FMU with different inputs side by side, each equal to its
+    own PipeStepper run; after fmi2Reset an instance reproduces its run exactly."""
+    from fmpy import extract
+    from fmus.drillpipe.stepper import PipeStepper
+    from orchestrator.steady_state import steady_state
+    s = chapter5(model="BM")
+    ss = steady_state(s.pipe, s.bha, s.bitrock, s.rig)
+    start = dict(V_ss=ss.V_0, H_ss=s.rig.H_0, Omega_ss=ss.Omega_0, T0_ss=ss.T_00,
+                 Omega_L=ss.Omega_0, H_0=s.rig.H_0, Omega_0=ss.Omega_0)
+    path = drill_fmus / "DrillPipe.fmu"
+    unzip = extract(str(path))
+    a, vra = _pipe_instance(path, unzip, "a", start)
+    b, vrb = _pipe_instance(path, unzip, "b", start)
+    ra = _run_pipe(a, vra, start, 300, ss.V_0 + 0.01)
+    rb = _run_pipe(b, vrb, start, 300, ss.V_0 - 0.005)
+    for V_L, got in ((ss.V_0 + 0.01, ra), (ss.V_0 - 0.005, rb)):
+        ref = PipeStepper.from_steady_state(s.pipe, ss.V_0, s.rig.H_0, ss.Omega_0, ss.T_00)
+        want = []
+        for _ in range(300):
+            ref.step(V_L, ss.Omega_0, s.rig.H_0, ss.Omega_0)
+            want.append((ref.W_L, ref.T_L))
+        np.testing.assert_array_equal(got, np.array(want))
+    a.reset()
+    np.testing.assert_array_equal(_run_pipe(a, vra, start, 300, ss.V_0 + 0.01), ra)
+    for f in (a, b):
+        f.terminate()
+        f.freeInstance()
+
+
+def test_non_finite_values_are_refused(drill_fmus):
+    """NaN is refused up front in a system file, and at run time by the component: a NaN
+    input reaching the pipe makes doStep return fmi2Discard with the pipe's message
+    (component, time, which input); nothing is clamped."""
+    from fmpy import extract
+    from fmpy.fmi1 import FMICallException
+    from orchestrator.steady_state import steady_state
+    from orchestrator.system import SystemFileError
+    s = chapter5(model="BM")
+    data = system_description(s, drill_fmus, 0.05)
+    data["components"]["pipe"]["parameters"]["H_0"] = float("nan")
+    with pytest.raises(SystemFileError, match="components.pipe.parameters.H_0 = nan is not finite"):
+        parse_system(data)
+
+    ss = steady_state(s.pipe, s.bha, s.bitrock, s.rig)
+    start = dict(V_ss=ss.V_0, H_ss=s.rig.H_0, Omega_ss=ss.Omega_0, T0_ss=ss.T_00,
+                 Omega_L=ss.Omega_0, H_0=s.rig.H_0, Omega_0=ss.Omega_0)
+    from fmpy import read_model_description
+    from orchestrator.master import _Instance   # the master's FMU wrapper, with its logger
+    path = drill_fmus / "DrillPipe.fmu"
+    inst = _Instance("pipe", read_model_description(str(path)), extract(str(path)))
+    inst.instantiate()
+    f, vr = inst.fmu, {name: v.valueReference for name, v in inst.variables.items()}
+    f.setupExperiment(startTime=0.0)
+    f.setReal([vr[k] for k in start], list(start.values()))
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.doStep(0.0, 1e-3)
+    f.setReal([vr["V_L"]], [float("nan")])
+    with pytest.raises(FMICallException) as err:
+        f.doStep(1e-3, 1e-3)
+    assert err.value.status == 2   # fmi2Discard
+    assert "V_L" in inst.messages(0) and "0.001" in inst.messages(0), inst.messages(0)
+    f.terminate()
+    f.freeInstance()
