@@ -46,6 +46,32 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_study(args) -> int:
+    from orchestrator.studies.builtin import resolve_spec
+    from orchestrator.studies.runner import run_study
+    spec = resolve_spec(args.study, solver=args.solver)
+    store = Path(args.store) if args.store else Path("results") / "studies" / spec.name
+    counts = run_study(spec, store, scheduler=args.scheduler, n_workers=args.workers,
+                       progress=not args.quiet)
+    print(f"{spec.name}: {counts['total']} runs ({counts['done_before']} stored before, "
+          f"{counts['ran']} run now, {counts['failed']} not valid) in {counts['wall_s']:.1f} s "
+          f"-> {store}")
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from orchestrator.studies.plots import plot_store
+    for p in plot_store(args.store, args.out):
+        print(p)
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from orchestrator.studies.report import write_report
+    print(write_report([Path(s) for s in args.stores], Path(args.out)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="drillcosim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -75,6 +101,28 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("es-diagram", help="chapter-3 E-S diagrams and efficiency (Table 3.1)")
     p.add_argument("--out", default="results/es_diagram", help="output folder")
     p.set_defaults(func=_cmd_es_diagram)
+
+    p = sub.add_parser("study", help="run a parameter study (built-in name or TOML spec) "
+                       "on Dask; resumes from its store")
+    p.add_argument("study", help="built-in study name or TOML spec file")
+    p.add_argument("--store", default=None, help="results store (default results/studies/<name>)")
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler "
+                   "(default: a LocalCluster)")
+    p.add_argument("--workers", type=int, default=None, help="LocalCluster workers")
+    p.add_argument("--solver", choices=("monolithic", "cosim"), default=None,
+                   help="override the spec's solver")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("plot", help="PNG figures of a study store, in the thesis's layout")
+    p.add_argument("store", help="results store of a study")
+    p.add_argument("--out", default=None, help="output folder (default STORE/figures)")
+    p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("report", help="Markdown report: study outcomes beside the thesis's")
+    p.add_argument("stores", nargs="+", help="results stores of studies")
+    p.add_argument("--out", default="results/studies/report.md", help="report file")
+    p.set_defaults(func=_cmd_report)
     return parser
 
 

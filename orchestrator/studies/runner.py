@@ -110,11 +110,16 @@ def execute(task: RunTask) -> tuple[dict, pd.DataFrame | None]:
     """Run one task: (store row, kept time series or None).
 
     The row holds the key, the grid point, the full parameter set (JSON), status,
-    message, ``valid`` (completed, and for chapter 5 no bit-bounce step), the selected
+    message, ``valid`` (completed, and for chapter 5 no bit-bounce step; a run that raised
+    has status "error" and the exception as message), the selected
     KPIs (NaN when the run did not give them) and the wall time.
     """
     t0 = time.perf_counter()
-    row, kpis, record, t_name = _FAMILY[task.family](task)
+    try:
+        row, kpis, record, t_name = _FAMILY[task.family](task)
+    except Exception as err:       # a run that raises is stored as such, not retried
+        row, kpis, record, t_name = (dict(status="error", message=f"{type(err).__name__}: {err}",
+                                          valid=False), _nan_kpis(task.family), None, "t")
     out = dict(key=task.key, index=task.index, family=task.family, solver=task.solver,
                point=json.dumps(task.point, sort_keys=True),
                params=json.dumps(dict(system=dataclasses.asdict(task.system),
@@ -123,7 +128,7 @@ def execute(task: RunTask) -> tuple[dict, pd.DataFrame | None]:
                **{k: float(kpis[k]) for k in task.kpis})
     out["wall_s"] = time.perf_counter() - t0
     series = None
-    if task.series_every is not None:
+    if task.series_every is not None and record is not None:
         names = LUMPED_SERIES if task.family != "chapter5" else ("t",) + DISTRIBUTED_SERIES
         t = np.asarray(record[t_name])
         step = max(1, round(task.series_every / (t[1] - t[0]))) if t.size > 1 else 1

@@ -32,6 +32,7 @@ Parameter names (in ``fixed`` and the grid) are the keywords of the family's pre
 (``pipe.k_a``, ``bha.K_b``, ``bitrock.bit.l_n``, ``rig.H_0``, ``stabilizer.mu_w``,
 ``rock.mu`` for every rock layer), the degree forms ``bha.beta_deg`` and
 ``stabilizer.Theta_deg``, or run settings (``t_end`` ...; then they vary per run).
+Names starting with ``tag.`` are labels for figures (e.g. ``tag.design``), not parameters.
 Values are SI (N, m, Pa, rad, s) apart from the names saying otherwise (rpm, *_deg).
 
 :func:`load_spec` / :func:`parse_spec` check everything before any run starts: unknown
@@ -224,6 +225,8 @@ def build_point(family: str, values: dict, run: dict) -> tuple[SystemParams, dic
     settings = {**RUN_DEFAULTS[family], **run}
     kw, fields = {}, {}
     for name, value in values.items():
+        if name.startswith("tag."):
+            continue
         if name in kw_names:
             kw[name] = value
         elif name in RUN_DEFAULTS[family]:
@@ -265,13 +268,22 @@ def _check_settings(family: str, s: dict) -> None:
 
 
 def _check_feasible(family: str, system: SystemParams) -> None:
-    """The steady state exists (raises ParameterError naming H_0 otherwise)."""
-    if family == "chapter5":
-        from orchestrator.steady_state import steady_state
-        steady_state(system.pipe, system.bha, system.bitrock, system.rig)
-    else:
-        from orchestrator.lumped import nominal_state
-        nominal_state(system)
+    """The steady state exists (raises ParameterError naming H_0 otherwise).
+
+    Other errors of the steady-state solvers are not the spec's fault: the run reports
+    them (status "error").
+    """
+    try:
+        if family == "chapter5":
+            from orchestrator.steady_state import steady_state
+            steady_state(system.pipe, system.bha, system.bitrock, system.rig)
+        else:
+            from orchestrator.lumped import nominal_state
+            nominal_state(system)
+    except ParameterError:
+        raise
+    except (ValueError, ArithmeticError):
+        pass
 
 
 def _axis(where: str, name: str, values) -> list:
