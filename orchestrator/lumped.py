@@ -9,16 +9,24 @@ One njit loop steps, per time step dt (t^B = n dt, t^M = t^B + dt/2):
 3. the layer index k*, engagement Z_b and the interface law (4.8-4.20,
    :func:`fmus.bitrock.formation.formation_law`; chapter 2 is one unbounded layer with the
    flat-bit laws 2.6, 2.9-2.13);
-4. the lumped pipe's W_L, T_L at (t^M, q^M, u^B) (:mod:`fmus.drillpipe.lumped`);
+4. the lumped pipe's W_L, T_L at (t^M, q^M, u^B): the twist carried to this midpoint
+   with the interface speed at t^B (:mod:`fmus.drillpipe.lumped`);
 5. the Moreau step with the wear-flat and stabilizer laws solved together
    (:mod:`fmus.bha_ast.spatial`).
+
+Steps 2-3 and 4 are the kernels of the bit-rock component (:mod:`fmus.bitrock.stepper`:
+midpoint sampling, :func:`~fmus.bitrock.stepper.delay_law`) and of the lumped pipe, step 5
+the lumped BHA's; the FMU composition (:mod:`orchestrator.lumped_system`) runs the same
+operations in its Gauss-Seidel order pipe -> bit-rock -> BHA (steps 4, 2-3, 5, which do not
+depend on each other's results within a step), so the two agree bit for bit at macro step dt.
 
 Nothing is allocated per step: the records, the per-layer sums and the delay ring buffer are
 preallocated.  A run stops, keeping the results so far, on bit bounce (d_n < 0, which the
 laws of 2.6 / 4.9 exclude), on a delay history too short, on a non-converged contact solve
 or on a non-finite state; the status and a message naming the time and the state are
-returned.  Backward rotation is not stopped: the delay then uses the furthest angle reached
-(see :mod:`fmus.bitrock.delay`) and its lag is recorded.
+returned.  Backward rotation stops the run or is cut-free (``backward``, one of
+:data:`fmus.bitrock.stepper.BACKWARD_MODES`); the delay then uses the furthest angle
+reached (see :mod:`fmus.bitrock.delay`) and its lag is recorded.
 
 Weights.  W_s is the submerged weight of the whole string (LumpedPipeParams).  BM: all of
 it on the lumped mass.  AST: W_bs = W_s M_b / (M_a + M_b) (the same buoyancy factor,
@@ -39,26 +47,23 @@ import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
-from fmus.bha_ast.kernels import ast_inverse_mass
-from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, ast_matrices, bm_lumped_step,
-                                  bm_matrices, normal_force)
+from fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
+from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
+                                  lumped_matrices)
 from fmus.bitrock.delay import delay_init, delay_step
-from fmus.bitrock.formation import Formation, formation_law
+from fmus.bitrock.formation import Formation
 from fmus.bitrock.laws import bit_constants
 from fmus.bitrock.profile import profile_for
+from fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law
 from fmus.common.validation import ParameterError, check_choice, check_range
-from fmus.drillpipe.lumped import lumped_pipe_forces
+from fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
 from orchestrator.dimensionless import table_2_1, table_b_1
-from orchestrator.presets import _M_B, _M_HP, SystemParams
+from orchestrator.presets import SystemParams
 
 DT = 2e-3
 """Default time step [s]: the chapter-2 cycle-averaged ROP and efficiency at 192 kN, 80 rpm
 are within 0.5% of their dt = 2.5e-4 values (BM 0.1%, AST 0.4%; at 4e-3 the AST is 1% off),
 see tests/lumped/test_lumped_performance.py::test_kpis_converge_in_dt."""
-
-M_BHA = _M_HP + _M_B
-"""Mass of the BHA resting on the borehole wall in (2.19): heavy pipe and BHA below the AST,
-Table B.3 (21.08 t); the lumped drill pipe (M_p) is not part of it."""
 
 PERTURBATION = 1e-4
 """Initial dimensionless perturbation of u, u_b, phi_b (Secs. 2.3.2-2.3.3)."""
@@ -69,11 +74,6 @@ _STATUS_TEXT = {OK: "completed", BIT_BOUNCE: "bit bounce (d_n < 0, excluded by t
                 DELAY_SHORT: "delay history too short (raise capacity)",
                 PROX_FAILED: "contact solve did not converge", NON_FINITE: "non-finite state",
                 BACKWARD: "backward rotation (Omega_b < 0, excluded by the laws 2.6 / 4.9)"}
-
-BACKWARD_MODES = ("stop", "no_cut")
-LAG_TOL = 1e-6
-"""Angle [rad] the bit must be behind its cut front to count as rotating backwards: far
-above the round-off of a torsional stick (~1e-17 rad/s), far below a blade angle."""
 
 # Recorded channels (end of step; step quantities are those held over the step).
 CHANNELS = ("t", "U_b", "V_b", "Phi_b", "Omega_b", "U", "V", "Phi", "Omega",
@@ -90,7 +90,7 @@ LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", 
 
 @njit(cache=True)
 def _run(ast, no_cut, n_steps, dt, stride,
-         C_p, D, W_up, H_0, Omega_0, theta_c,
+         C_p, D, W_up, H_0, Omega_0, theta,
          Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, rho_1, rho_2, R, tol, max_iter,
          max_sweeps,
          L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
@@ -104,10 +104,6 @@ def _run(ast, no_cut, n_steps, dt, stride,
         t_M = (s + 0.5) * dt
         U_b_M = q[ib] + 0.5 * dt * u[ib]
         Phi_b_M = q[nd - 1] + 0.5 * dt * u[nd - 1]
-        if ast:
-            Phi_L_M = Phi_b_M + (q[0] + 0.5 * dt * u[0] - U_b_M) / alpha
-        else:
-            Phi_L_M = Phi_b_M
         code = delay_step(t_M, Phi_b_M, U_b_M, blade_angle, ring_t, ring_phi, ring_u, idx, dout)
         status = OK
         if code == 1:
@@ -116,7 +112,7 @@ def _run(ast, no_cut, n_steps, dt, stride,
             status = NON_FINITE
         elif dout[1] < 0.0:
             status = BIT_BOUNCE
-        elif dout[2] > LAG_TOL and not no_cut:
+        elif behind_cut_front(dout[2]) and not no_cut:
             status = BACKWARD
         if status != OK:
             stop[0] = t_M
@@ -128,13 +124,13 @@ def _run(ast, no_cut, n_steps, dt, stride,
             stop[6] = dout[0]
             return status, s
         d_n = dout[1]
-        W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(
-            U_b_M, n * d_n, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
+        W_c, T_c, W_f_max, f_ratio, k, Z_b = delay_law(
+            U_b_M, n * d_n, dout[2], no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
             u_tab, thz_tab, thx_tab)
-        if dout[2] > LAG_TOL:      # no_cut: blades behind the cut front cut nothing
-            W_c = 0.0
-            T_c = 0.0
-        W_L, T_L = lumped_pipe_forces(C_p, D, W_up, H_0, Omega_0 * t_M + theta_c - Phi_L_M, u[0])
+        Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
+        theta = lumped_pipe_twist_step(midpoint_interval(0.0 if s == 0 else dt, dt), theta,
+                                       Omega_0, Omega_L)
+        W_L, T_L = lumped_pipe_forces(C_p, D, W_up, H_0, theta, u[0])
         V_b_B = u[ib]
         Om_b_B = u[nd - 1]
         if ast:
@@ -240,29 +236,20 @@ class Nominal:
     theta_0: float      # pipe twist Omega_0 t - Phi [rad]
 
 
-def _disc_radii(s: SystemParams, M_BHA: float) -> tuple[float, float]:
-    """(rho_1, rho_2): BM (mu_w F_N, 0); AST (Delta mu_w F_N above, (1 - Delta) mu_w F_N below)."""
-    st = s.stabilizer
-    F = st.mu_w * normal_force(st.B_F, M_BHA, s.bha.g, st.Theta)
-    if s.bha.model == "BM":
-        return F, 0.0
-    return st.Delta * F, (1.0 - st.Delta) * F
-
-
-def _weights(s: SystemParams) -> tuple[float, float]:
-    """(W_up, W_bs): submerged weight on the upper lumped mass and below the AST."""
+def weights(s: SystemParams) -> tuple[float, float]:
+    """(W_up, W_bs): submerged weight on the upper lumped mass and below the AST (module doc)."""
     if s.bha.model == "BM":
         return s.pipe.W_s, 0.0
     W_bs = s.pipe.W_s * s.bha.M_b / (s.bha.M_a + s.bha.M_b)
     return s.pipe.W_s - W_bs, W_bs
 
 
-def nominal_state(s: SystemParams, M_BHA: float = M_BHA) -> Nominal:
+def nominal_state(s: SystemParams) -> Nominal:
     """The nominal solution; ParameterError if the hook-load gives V_0 <= 0 (Sec. 2.3.2)."""
     bit, rock = s.bitrock.bit, s.bitrock.layers[0]
     c = bit_constants(bit)
     Om = s.rig.Omega_0
-    rho_1, rho_2 = _disc_radii(s, M_BHA)
+    rho_1, rho_2 = disc_radii(s.bha.model, s.stabilizer, s.bha.g)
     R = s.stabilizer.R
     W_f0 = c.n * c.a * c.l_n * rock.sigma
     f_ratio = 0.5 * rock.mu * c.a * c.xi
@@ -290,13 +277,42 @@ def nominal_state(s: SystemParams, M_BHA: float = M_BHA) -> Nominal:
     if bha.model == "BM":
         theta = (T_c0 + bha.D_phi * Om + T_f0 - R * lT[1]) / s.pipe.C_p
         return Nominal(V_0, t_n0, d_n0, W_c0, T_c0, W_f0, T_f0, lT, 0.0, theta)
-    _, W_bs = _weights(s)
+    _, W_bs = weights(s)
     # rows 3 and 2 of (2.5) at rest in the moving frame: torque through the spline T_a,
     # then the spring force F_s on the lower section.
     T_a = T_c0 + bha.D_phi_b * Om + T_f0 - R * lT[1] - R * lT[3]
     F_s = -W_bs + W_c0 + T_a / bha.alpha + W_f0 + R / bha.alpha * lT[1] - lT[2]
     theta = (T_a + bha.D_phi_a * Om) / s.pipe.C_p
     return Nominal(V_0, t_n0, d_n0, W_c0, T_c0, W_f0, T_f0, lT, F_s / bha.K_b, theta)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial state of a run (module doc): q, u as in :mod:`fmus.bha_ast.spatial`, the
+    contact forces lam (the first guess of the first contact solve) and the pipe twist."""
+
+    q: np.ndarray
+    u: np.ndarray
+    lam: np.ndarray
+    theta: float
+
+
+def initial_state(s: SystemParams, nom: Nominal, perturbation: float = PERTURBATION,
+                  U_b_start: float = 0.0) -> InitialState:
+    """The nominal solution at t = 0 plus the perturbation u = u_b = phi_b = perturbation
+    (dimensionless, positions only); the top drive at its nominal angle, so the twist is
+    the nominal one less the bit's angular perturbation."""
+    dL = perturbation * (table_2_1(s) if len(s.bitrock.layers) == 1 else table_b_1(s))["L_star"]
+    Omega_0 = s.rig.Omega_0
+    if s.bha.model == "AST":
+        q = np.array([U_b_start + nom.s_0 + dL, U_b_start + dL, perturbation])
+        u = np.array([nom.V_0, nom.V_0, Omega_0])
+        lam = np.array([-nom.W_f0, -nom.T_f0, *nom.lambda_T0])
+    else:
+        q = np.array([U_b_start + dL, perturbation])
+        u = np.array([nom.V_0, Omega_0])
+        lam = np.array([-nom.W_f0, -nom.T_f0, *nom.lambda_T0[:2]])
+    return InitialState(q, u, lam, nom.theta_0 - perturbation)
 
 
 @dataclass
@@ -347,7 +363,7 @@ class LumpedResult:
 
 def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 1,
              perturbation: float = PERTURBATION, U_b_start: float = 0.0,
-             M_BHA: float = M_BHA, capacity: int = 1 << 16,
+             capacity: int = 1 << 16,
              backward: str = "stop") -> LumpedResult:
     """Run a chapter-2 or chapter-4 lumped system (presets.chapter2 / chapter4) to t_end.
 
@@ -369,7 +385,7 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     stride = int(check_range("record_every", record_every, 1))
     check_range("U_b_start", U_b_start)
     check_choice("backward", backward, BACKWARD_MODES)
-    nom = nominal_state(s, M_BHA)
+    nom = nominal_state(s)
     bit, bha = s.bitrock.bit, s.bha
     c = bit_constants(bit)
     profile = profile_for(bit)
@@ -377,30 +393,16 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     form = Formation.from_params(s.bitrock).arrays()
     ast = bha.model == "AST"
     R = s.stabilizer.R
-    rho_1, rho_2 = _disc_radii(s, M_BHA)
-    W_up, W_bs = _weights(s)
+    rho_1, rho_2 = disc_radii(bha.model, s.stabilizer, bha.g)
+    W_up, W_bs = weights(s)
     groups = table_2_1(s) if len(s.bitrock.layers) == 1 else table_b_1(s)
     L_star, t_star = groups["L_star"], groups["t_star"]
 
-    dL = perturbation * L_star
-    if ast:
-        Minv = np.empty((3, 3))
-        ast_inverse_mass(bha.M_a, bha.I_a, bha.M_b, bha.I_b, bha.alpha, Minv)
-        Wc, G = ast_matrices(Minv, R, bha.alpha, dt)
-        q = np.array([U_b_start + nom.s_0 + dL, U_b_start + dL, perturbation])
-        u = np.array([nom.V_0, nom.V_0, s.rig.Omega_0])
-        Phi_L0 = q[2] + (q[0] - q[1]) / bha.alpha
-        lam = np.array([-nom.W_f0, -nom.T_f0, *nom.lambda_T0])
-        H = np.empty(3)
-    else:
-        Minv, Wc, G = bm_matrices(bha.M, bha.I, R, dt)
-        q = np.array([U_b_start + dL, perturbation])
-        u = np.array([nom.V_0, s.rig.Omega_0])
-        Phi_L0 = q[1]
-        lam = np.array([-nom.W_f0, -nom.T_f0, *nom.lambda_T0[:2]])
-        H = np.empty(2)
-    # Top-drive angle Omega_0 t + theta_c: the nominal twist at t = 0 for the nominal Phi(0).
-    theta_c = nom.theta_0 + (Phi_L0 - perturbation)
+    Minv, Wc, G = lumped_matrices(bha, R, dt)
+    init = initial_state(s, nom, perturbation, U_b_start)
+    q, u, lam, theta_0 = init.q.copy(), init.u.copy(), init.lam.copy(), init.theta
+    H = np.empty(q.shape[0])
+    Phi_L0 = ast_phi_L(bha.alpha, q[0], q[1], q[2]) if ast else q[1]
     gam = np.empty(Wc.shape[1])
     ring = [np.empty(int(capacity)) for _ in range(3)]
     idx = np.zeros(3, dtype=np.int64)
@@ -415,12 +417,12 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     rec[0, :9] = (0.0, q[-2], u[-2], q[-1], u[-1], q[0], u[0], Phi_L0, s.rig.Omega_0)
     rec[0, 9:27] = (nom.W_c0, nom.T_c0, nom.W_f0, nom.T_f0, nom.W_f0, nom.T_f0 / nom.W_f0,
                     *nom.lambda_T0, nom.d_n0, nom.t_n0, 0.0, 1, bit.b,
-                    W_up - s.rig.H_0 - s.pipe.D * nom.V_0, nom.theta_0 * s.pipe.C_p, 0)
+                    W_up - s.rig.H_0 - s.pipe.D * nom.V_0, theta_0 * s.pipe.C_p, 0)
     acc = np.zeros((len(form.eps), len(LAYER_SUMS)))
     stop = np.zeros(7)
     status, done = _run(
         ast, backward == "no_cut", n_steps, dt, stride,
-        s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, theta_c,
+        s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, theta_0,
         Minv, Wc, G, bha.alpha, bha.K_b, bha.D_b, bha.D_phi_a, bha.D_phi_b, W_bs, rho_1, rho_2,
         R, bha.prox_tol, bha.prox_max_iter, MAX_SWEEPS,
         form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab,

@@ -151,13 +151,29 @@ def ast_phi_L(alpha, U_L, U_b, Phi_b):
 
 
 @njit(cache=True)
+def ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, W_a, W_b, W_L, T_L, W_c, T_c, s, V_L, V_b,
+               Omega_b):
+    """Generalized forces H(q^M, u^B) of the AST model, eqs. (5.22b) / (2.5) / (4.38b).
+
+    F_s = K_b s + D_b (V_L - V_b) is the spring-damper force at the compression s = U_L - U_b
+    and T_a = T_L - D_phi_a Omega_L the torque on the upper section, Omega_L from (5.46):
+    H = [-F_s + W_L + W_a + T_a/alpha, F_s + W_b - W_c - T_a/alpha, T_a - T_c - D_phi_b Omega_b].
+    W_a, W_b: weights of the sections above / below the tool (chapter 5: M_a g, M_b g;
+    the lumped models carry the upper weight in W_L and pass W_a = 0).
+    """
+    F_s = K_b * s + D_b * (V_L - V_b)
+    T_a = T_L - D_phi_a * ast_omega_L(alpha, V_L, V_b, Omega_b)
+    return (-F_s + W_L + W_a + T_a / alpha, F_s + W_b - W_c - T_a / alpha,
+            T_a - T_c - D_phi_b * Omega_b)
+
+
+@njit(cache=True)
 def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, W_c, T_c,
              W_f_max, f_ratio, tol, max_iter, q, u, lam):
     """One Moreau-midpoint step of the AST BHA, eqs. (5.36)-(5.39) with (5.22).
 
     q = [U_L, U_b, Phi_b], u = [V_L, V_b, Omega_b]; Minv from :func:`ast_inverse_mass`.
-    H(q^M, u^B) (5.22b, 5.37a) with the spring-damper force K_b (U_L - U_b) + D_b (V_L - V_b)
-    and the torque on the upper section T_L - D_phi_a Omega_L, Omega_L from (5.46);
+    H(q^M, u^B) (5.22b, 5.37a) from :func:`ast_forces`;
     W = [[0, 0], [1, 0], [0, 1]] (5.22c), lambda from :func:`wearflat_prox` with the
     Delassus matrix dt Minv[1:, 1:].  W_ag = M_a g, W_bg = M_b g.  q^E = q^M + u^E dt/2.
     Inputs held constant over the step as in :func:`bm_step`.
@@ -166,11 +182,8 @@ def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, 
     U_L_M = q[0] + h * u[0]
     U_b_M = q[1] + h * u[1]
     Phi_b_M = q[2] + h * u[2]
-    F_s = K_b * (U_L_M - U_b_M) + D_b * (u[0] - u[1])
-    T_a = T_L - D_phi_a * ast_omega_L(alpha, u[0], u[1], u[2])
-    H0 = -F_s + W_L + W_ag + T_a / alpha
-    H1 = F_s + W_bg - W_c - T_a / alpha
-    H2 = T_a - T_c - D_phi_b * u[2]
+    H0, H1, H2 = ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, W_c, T_c,
+                            U_L_M - U_b_M, u[0], u[1], u[2])
     v_L = u[0] + dt * (Minv[0, 0] * H0 + Minv[0, 1] * H1 + Minv[0, 2] * H2)
     v_a = u[1] + dt * (Minv[1, 0] * H0 + Minv[1, 1] * H1 + Minv[1, 2] * H2)
     v_t = u[2] + dt * (Minv[2, 0] * H0 + Minv[2, 1] * H1 + Minv[2, 2] * H2)

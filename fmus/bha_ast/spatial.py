@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
-from fmus.bha_ast.kernels import ast_omega_L, wearflat_prox
+from fmus.bha_ast.kernels import ast_forces, ast_inverse_mass, wearflat_prox
 
 # Newton steps of the disc secular equation: monotone convergence from the left, and
 # quadratic once close; 60 is far above the ~10 that 1e-15 relative accuracy takes.
@@ -260,26 +260,42 @@ def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_
     q = [U, U_b, Phi_b], u = [V, V_b, Omega_b]; Minv from
     :func:`fmus.bha_ast.kernels.ast_inverse_mass` (the mass matrix of 2.5 / 4.38a), Wc from
     :func:`ast_contact_directions`.  W_L = W_as - H_0 - D V and T_L = C_p (Omega_0 t - Phi)
-    act on the upper section (Phi = Y of 2.5, from the spline), W_bs on the lower one.
-    With F_s = K_b (U - U_b) + D_b (V - V_b) and T_a = T_L - D_phi_a Omega (2.5):
-    H = [-F_s + W_L + T_a/alpha, F_s + W_bs - W_c - T_a/alpha, T_a - T_c - D_phi_b Omega_b].
+    act on the upper section (Phi = Y of 2.5, from the spline), W_bs on the lower one:
+    H from :func:`fmus.bha_ast.kernels.ast_forces` with W_a = 0 (the weight is in W_L).
     H (3) and gam (6) are work space.  Returns (sweeps, converged).
     """
     h = 0.5 * dt
     q[0] += h * u[0]
     q[1] += h * u[1]
     q[2] += h * u[2]
-    F_s = K_b * (q[0] - q[1]) + D_b * (u[0] - u[1])
-    T_a = T_L - D_phi_a * ast_omega_L(alpha, u[0], u[1], u[2])
-    H[0] = -F_s + W_L + T_a / alpha
-    H[1] = F_s + W_bs - W_c - T_a / alpha
-    H[2] = T_a - T_c - D_phi_b * u[2]
+    H[0], H[1], H[2] = ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, 0.0, W_bs, W_L, T_L, W_c,
+                                  T_c, q[0] - q[1], u[0], u[1], u[2])
     sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol,
                                max_iter, max_sweeps, u, lam, gam)
     q[0] += h * u[0]
     q[1] += h * u[1]
     q[2] += h * u[2]
     return sweeps, ok
+
+
+def disc_radii(model: str, stabilizer, g: float) -> tuple[float, float]:
+    """(rho_1, rho_2) of the discs (2.18, 2.22-2.23), F = mu_w F_N with F_N from (2.19):
+    BM (F, 0); AST (Delta F above the tool, (1 - Delta) F below).  ``stabilizer`` is a
+    :class:`fmus.bha_ast.stabilizer_params.StabilizerParams`."""
+    st = stabilizer
+    F = st.mu_w * normal_force(st.B_F, st.M_BHA, g, st.Theta)
+    if model == "BM":
+        return F, 0.0
+    return st.Delta * F, (1.0 - st.Delta) * F
+
+
+def lumped_matrices(bha, R: float, dt: float):
+    """(Minv, Wc, G) of the lumped BM or AST model (a BHAParams) for step dt."""
+    if bha.model == "BM":
+        return bm_matrices(bha.M, bha.I, R, dt)
+    Minv = np.empty((3, 3))
+    ast_inverse_mass(bha.M_a, bha.I_a, bha.M_b, bha.I_b, bha.alpha, Minv)
+    return (Minv, *ast_matrices(Minv, R, bha.alpha, dt))
 
 
 def bm_matrices(M: float, I: float, R: float, dt: float):

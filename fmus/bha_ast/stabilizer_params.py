@@ -6,6 +6,9 @@ from dataclasses import dataclass
 
 from fmus.common.validation import Validated, param
 
+# Table B.3: heavy pipe and BHA below the AST, rho pi (r_hpo^2 - r_hpi^2) (L_hp + L_b).
+_M_BHA = 8000.0 * math.pi * (0.083 ** 2 - 0.038 ** 2) * (113.1 + 40.9)
+
 
 @dataclass(frozen=True)
 class StabilizerParams(Validated):
@@ -22,3 +25,6 @@ class StabilizerParams(Validated):
                      lo=0.0, lo_open=True)
     B_F: float = param(0.85, "-", "parameters.md: buoyancy factor for mud ~ 1200 kg/m3",
                        lo=0.0, hi=1.0)
+    M_BHA: float = param(_M_BHA, "kg", "Table B.3: M_hp + M_b = 21.08 t, the BHA resting on the "
+                         "wall in (2.19); the lumped drill pipe is not part of it",
+                         lo=0.0, lo_open=True)

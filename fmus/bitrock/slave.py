@@ -8,7 +8,10 @@ depth of cut d, W_b, T_b (5.7), MSE, layer index k* and engagement Z_b (4.8).
 Rock: homogeneous (epsilon, sigma, mu), or layered with ``layers`` a JSON list of
 {"thickness": m, "epsilon": Pa, "sigma": Pa, "mu": -} objects, top first (the last one
 may omit its thickness: unbounded).  The initial state is steady drilling at V_ss,
-Omega_ss (C.5).  A macro step is a whole number of internal steps dt.
+Omega_ss (C.5) with the bit at depth U_ss.  A macro step is a whole number of internal
+steps dt; inside it the velocities are held and the positions extrapolated with them.
+Delay model: ``backward`` chooses what backward rotation does (fmus.bitrock.stepper):
+"stop" refuses the step (fmi2Discard), "no_cut" cuts nothing behind the cut front.
 """
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ import json
 import math
 
 from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from fmus.bitrock.delay import DelayHistoryTooShort
 from fmus.bitrock.stepper import BitRockStepper
 from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from fmus.common.substeps import substep_count, warm_up
@@ -46,17 +50,27 @@ class BitRockComponent:
         p = BitRockParams(bit=bit, layers=rock_layers(params), doc_model=params["doc_model"],
                           n_theta=params["n_theta"])
         self.dt = params["dt"]
-        self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"])
+        self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"], U_0=params["U_ss"],
+                                 backward=params["backward"])
         self.W_b, self.T_b, self.mse = self.br.report(0.0, 0.0)
-        warm_up(self, self.dt, dict(V_b=params["V_ss"], Omega_b=params["Omega_ss"], U_b=0.0,
-                                    Phi_b=0.0, W_f=0.0, T_f=0.0))
+        warm_up(self, self.dt, dict(V_b=params["V_ss"], Omega_b=params["Omega_ss"],
+                                    U_b=params["U_ss"], Phi_b=0.0, W_f=0.0, T_f=0.0))
 
     def step(self, t, dt, inputs):
         m, message = substep_count("bitrock", t, dt, self.dt)
         if not m:
             return False, message
-        for _ in range(m):
-            self.br.step(self.dt, inputs["V_b"], inputs["Omega_b"], inputs["U_b"], inputs["Phi_b"])
+        V_b, Omega_b, U_b, Phi_b = (inputs[k] for k in ("V_b", "Omega_b", "U_b", "Phi_b"))
+        for j in range(m):
+            h = j * self.dt
+            try:
+                self.br.step(self.dt, V_b, Omega_b, U_b + h * V_b, Phi_b + h * Omega_b)
+            except DelayHistoryTooShort as err:
+                return False, str(err)
+            if self.br.backward_stop:
+                return False, (f"bitrock at t = {t + h!r} s: backward rotation, the bit "
+                               f"{self.br.lag:.3g} rad behind its cut front (excluded by the "
+                               f"laws 2.6 / 4.9; backward = 'no_cut' cuts nothing there)")
         self.W_b, self.T_b, self.mse = self.br.report(inputs["W_f"], inputs["T_f"])
         return True, ""
 
@@ -64,7 +78,8 @@ class BitRockComponent:
         b = self.br
         return {"W_c": b.W_c, "T_c": b.T_c, "W_f_max": b.W_f_max, "f_ratio": b.f_ratio,
                 "d": b.d, "W_b": self.W_b, "T_b": self.T_b, "MSE": self.mse,
-                "layer": int(b.layer), "Z_b": b.Z_b, "bounce_steps": int(b.n_bounce_steps)}
+                "layer": int(b.layer), "Z_b": b.Z_b, "bounce_steps": int(b.n_bounce_steps),
+                "t_n": b.t_n, "lag": b.lag}
 
 
 class BitRock(SteppedSlave):
@@ -81,6 +96,8 @@ class BitRock(SteppedSlave):
         Var.parameter("dt", 1e-3, "s", "internal time step"),
         Var.parameter("V_ss", 0.0, "m/s", "initial steady axial bit velocity"),
         Var.parameter("Omega_ss", 1.0, "rad/s", "initial steady bit rotation speed"),
+        Var.parameter("U_ss", 0.0, "m", "initial bit depth (end of the steady history)"),
+        Var.parameter("backward", "stop", "", "delay model, backward rotation: stop or no_cut"),
         Var.input("V_b", 0.0, "m/s", "axial bit velocity"),
         Var.input("Omega_b", 0.0, "rad/s", "angular bit velocity"),
         Var.input("U_b", 0.0, "m", "axial bit position (layer engagement, 4.8)"),
@@ -98,6 +115,8 @@ class BitRock(SteppedSlave):
         Var.output("layer", 1, "", "layer index k* of the bit's lowest point (4.8)"),
         Var.output("Z_b", 0.0, "m", "engagement in layer k* (4.8)"),
         Var.output("bounce_steps", 0, "", "internal steps with d_n < 0 so far (bit bounce)"),
+        Var.output("t_n", 0.0, "s", "delay t_n (2.8; delay model)"),
+        Var.output("lag", 0.0, "rad", "angle behind the cut front (delay model, backward rotation)"),
     )
 
     def make_stepper(self, params):

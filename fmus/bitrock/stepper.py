@@ -13,6 +13,14 @@ Bit bounce (d_n < 0, the blade above the rock, Sec. 2.2.2 "total loss of contact
 the blade touches no rock, so the cutting law and the wear-flat bound are both zero:
 W_c = T_c = W_f_max = 0.  This is the law of a lost contact, not a clamp of the state:
 the cut surface keeps its negative d_n, and the steps spent in bounce are counted.
+
+Delay model (chapters 2 and 4), as Algorithm B.1 and the monolithic lumped solver
+(:mod:`orchestrator.lumped`) run it: the bit's state is sampled at the midpoint of the
+step, t^M = t + dt/2, U_b^M = U_b + V_b dt/2, Phi_b^M = Phi_b + Omega_b dt/2 (B.36), and
+the law is evaluated at U_b^M.  Backward rotation (the bit more than LAG_TOL behind its
+cut front, :func:`behind_cut_front`), which the laws 2.6 / 4.9 exclude, is handled by one
+of BACKWARD_MODES: "stop" (the caller refuses the step) or "no_cut" (no cutting force
+and torque while behind the cut front, :func:`delay_law`; the wear-flat law unchanged).
 """
 from __future__ import annotations
 
@@ -26,6 +34,21 @@ from fmus.bitrock.laws import bit_constants
 from fmus.bitrock.params import BitRockParams
 from fmus.bitrock.profile import profile_for
 from fmus.bitrock.transport import CutSurface
+from fmus.common.validation import check_choice
+
+
+LAG_TOL = 1e-6
+"""Angle [rad] the bit must be behind its cut front to count as rotating backwards: far
+above the round-off of a torsional stick (~1e-17 rad/s), far below a blade angle."""
+
+BACKWARD_MODES = ("stop", "no_cut")
+
+
+@njit(cache=True)
+def behind_cut_front(lag):
+    """The bit turns backwards: it is more than LAG_TOL behind the furthest angle reached
+    (the lag of :func:`fmus.bitrock.delay.delay_step`; excluded by the laws 2.6 / 4.9)."""
+    return lag > LAG_TOL
 
 
 @njit(cache=True)
@@ -43,19 +66,38 @@ def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
 
+@njit(cache=True)
+def delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
+              thz_tab, thx_tab):
+    """:func:`interface_law` under the delay model (2.7-2.8): with ``no_cut`` the blades cut
+    nothing while the bit is behind its cut front (W_c = T_c = 0, the wear-flat law kept)."""
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
+                                                        zeta_star, xi, u_tab, thz_tab, thx_tab)
+    if no_cut and behind_cut_front(lag):
+        return 0.0, 0.0, W_f_max, f_ratio, k, Z_b
+    return W_c, T_c, W_f_max, f_ratio, k, Z_b
+
+
 class BitRockStepper:
     """Depth-of-cut model + interface law of one bit in one formation (module doc).
 
     Initialised at steady drilling with depth of cut per blade d_n0 = 2 pi V_0 / (n Omega_0)
-    (C.5).  ``step(dt, V_b, Omega_b, U_b, Phi_b)`` advances the depth-of-cut model and
-    evaluates the law; ``report(W_f, T_f)`` gives what the BHA realized back as
-    W_b, T_b (5.7).  Time is t0 + k dt from an integer counter.
+    (C.5), the bit at depth U_0 (delay model: the steady history ends at U_b = U_0,
+    Phi_b = 0 at t0).  ``step(dt, V_b, Omega_b, U_b, Phi_b)`` advances the depth-of-cut
+    model and evaluates the law; ``report(W_f, T_f)`` gives what the BHA realized back as
+    W_b, T_b (5.7).  Time is t0 + k dt from an integer counter.  ``backward``: one of
+    BACKWARD_MODES (delay model only; with "stop" the caller checks :attr:`backward_stop`).
     """
 
     component = "bitrock"
 
-    def __init__(self, params: BitRockParams, V_0: float, Omega_0: float, t0: float = 0.0):
+    def __init__(self, params: BitRockParams, V_0: float, Omega_0: float, t0: float = 0.0,
+                 U_0: float = 0.0, backward: str = "stop"):
+        check_choice("BitRockStepper.backward", backward, BACKWARD_MODES)
         self.params = params
+        self.no_cut = backward == "no_cut"
+        self.lag = 0.0
+        self.t_n = 2.0 * math.pi / (params.bit.n * Omega_0)
         bit = params.bit
         profile = profile_for(bit)
         self.consts = bit_constants(bit, profile)
@@ -68,13 +110,13 @@ class BitRockStepper:
             self.delay = None
         else:
             self.cut = None
-            self.delay = DelayHistory(bit.n, Omega_0, V_0, t_0=t0)
+            self.delay = DelayHistory(bit.n, Omega_0, V_0, t_0=t0, u_0=U_0)
         self.t0 = float(t0)
         self.k = 0
         self.dt = 0.0
         self.n_bounce_steps = 0
         self.d_n = d_n0
-        self._evaluate(0.0)
+        self._evaluate(U_0)
 
     @property
     def t(self) -> float:
@@ -83,20 +125,30 @@ class BitRockStepper:
     def _evaluate(self, U_b: float) -> None:
         c, f, tab = self.consts, self.formation, self.table
         self.d = c.n * self.d_n
-        (self.W_c, self.T_c, self.W_f_max, self.f_ratio, self.layer, self.Z_b) = interface_law(
-            U_b, self.d, f.L, f.eps, f.sigma, f.mu, self.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
-            tab.u_tab, tab.thz_tab, tab.thx_tab)
+        (self.W_c, self.T_c, self.W_f_max, self.f_ratio, self.layer, self.Z_b) = delay_law(
+            U_b, self.d, self.lag, self.no_cut, f.L, f.eps, f.sigma, f.mu, self.b, c.a, c.n,
+            c.l_n, c.zeta_star, c.xi, tab.u_tab, tab.thz_tab, tab.thx_tab)
+
+    @property
+    def backward_stop(self) -> bool:
+        """Mode "stop" and the bit behind its cut front: the step must be refused."""
+        return not self.no_cut and behind_cut_front(self.lag)
 
     def step(self, dt: float, V_b: float, Omega_b: float, U_b: float, Phi_b: float = 0.0) -> None:
-        """Advance the depth of cut over dt with the bit kinematics held, then the law."""
+        """Advance the depth of cut over dt with the bit kinematics held, then the law.
+
+        U_b, Phi_b are the bit's position and angle at the start of the step (the delay
+        model samples the midpoint, see the module doc)."""
         if dt != self.dt:
             self.t0, self.k, self.dt = self.t, 0, dt
-        t_new = self.t0 + (self.k + 1) * dt
         if self.cut is not None:
             self.cut.step(V_b, Omega_b, dt)
             self.d_n = self.cut.d_n
         else:
-            _, self.d_n = self.delay.step(t_new, Phi_b, U_b)
+            U_b = U_b + 0.5 * dt * V_b
+            self.t_n, self.d_n = self.delay.step(self.t0 + (self.k + 0.5) * dt,
+                                                 Phi_b + 0.5 * dt * Omega_b, U_b)
+            self.lag = self.delay.lag
         self.k += 1
         self.n_bounce_steps += self.d_n < 0.0
         self._evaluate(U_b)
