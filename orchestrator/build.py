@@ -62,6 +62,8 @@ from fmus.common.fmi import SteppedSlave, Var
 ROOT = Path(__file__).resolve().parents[1]
 FMUS_PACKAGE = ROOT / "fmus"
 COMPONENTS = ("drillpipe", "bitrock", "bha_ast")
+VARIANTS = ("drillpipe/lumped_slave.py", "bha_ast/lumped_slave.py")
+"""Further slave scripts under fmus/: the lumped pipe and BHA of chapters 2 and 4."""
 
 # SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the unit symbols in use.
 _BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -223,9 +225,12 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     return fmu
 
 
-def build_all(dest_dir, components=COMPONENTS) -> list[Path]:
-    """Build the components' FMUs from ``fmus/<name>/slave.py`` into ``dest_dir``."""
+def build_all(dest_dir, components=COMPONENTS, variants=VARIANTS) -> list[Path]:
+    """Build the components' FMUs from ``fmus/<name>/slave.py`` and the variants' from
+    ``fmus/<variant>`` into ``dest_dir``."""
     missing = [c for c in components if not (FMUS_PACKAGE / c / "slave.py").is_file()]
+    missing += [v for v in variants if not (FMUS_PACKAGE / v).is_file()]
     if missing:
         raise BuildError(f"no slave script for {missing} (expected fmus/<name>/slave.py)")
-    return [build_fmu(FMUS_PACKAGE / c / "slave.py", dest_dir) for c in components]
+    scripts = [FMUS_PACKAGE / c / "slave.py" for c in components]
+    return [build_fmu(p, dest_dir) for p in scripts + [FMUS_PACKAGE / v for v in variants]]

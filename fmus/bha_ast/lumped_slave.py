@@ -1,0 +1,148 @@
+"""FMU slave of the lumped BHA of chapters 2 and 4, BM (2.2-2.3) or AST (2.4-2.5), with the
+stabilizer/borehole spatial Coulomb friction (2.18-2.26) solved with the wear-flat laws
+in the same implicit step (:mod:`fmus.bha_ast.spatial`).
+
+Parameters: the BHA (as the chapter-5 BHA FMU), the stabilizer (Theta, Delta, mu_w, R,
+B_F, M_BHA; Theta = 0 switches the spatial friction off), W_bs (AST: the submerged
+weight of the section below the tool; the upper one comes with the pipe's W_L), the
+internal step dt and the initial state.  Inputs and outputs as the chapter-5 BHA FMU,
+plus the stabilizer forces lambda_T_* and the block sweeps of the last contact solve.
+The pipe's W_L, T_L and the bit-rock law are held over the macro step (sub-stepped in
+whole internal steps dt).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
+from fmus.bha_ast.params import BHAParams
+from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
+                                  lumped_matrices)
+from fmus.bha_ast.stabilizer_params import StabilizerParams
+from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from fmus.common.substeps import substep_count, warm_up
+
+_INPUTS = ("W_L", "T_L", "W_c", "T_c", "W_f_max", "f_ratio")
+_BHA = BHAParams()
+_W_BS = StabilizerParams().B_F * _BHA.M_b * _BHA.g
+
+
+class LumpedBHAComponent:
+    """Stepper adapter: the lumped BHA's state arrays and the spatial.py step kernels."""
+
+    def __init__(self, params: dict):
+        p = self.p = build_params(BHAParams, params)
+        st = build_params(StabilizerParams, params)
+        self.dt = params["dt"]
+        self.ast = p.model == "AST"
+        self.W_bs = params["W_bs"]
+        self.Minv, self.Wc, self.G = lumped_matrices(p, st.R, self.dt)
+        self.rho_1, self.rho_2 = disc_radii(p.model, st, p.g)
+        lam_T = [params[f"lambda_T_{k}_init"] for k in ("a", "t", "ba", "bt")]
+        if self.ast:
+            self.q = np.array([params["U_L_init"], params["U_b_init"], params["Phi_b_init"]])
+            self.u = np.array([params["V_L_init"], params["V_b_init"], params["Omega_init"]])
+        else:
+            self.q = np.array([params["U_b_init"], params["Phi_b_init"]])
+            self.u = np.array([params["V_b_init"], params["Omega_init"]])
+            lam_T = lam_T[:2]
+        self.lam = np.array([-params["W_f_init"], -params["T_f_init"], *lam_T])
+        self.H = np.empty(self.q.shape[0])
+        self.gam = np.empty(self.lam.shape[0])
+        self.sweeps = 0
+        warm_up(self, self.dt, dict.fromkeys(_INPUTS, 0.0))
+
+    def step(self, t, dt, inputs):
+        m, message = substep_count("bha_ast", t, dt, self.dt)
+        if not m:
+            return False, message
+        p = self.p
+        W_L, T_L, W_c, T_c, W_f_max, f_ratio = (inputs[k] for k in _INPUTS)
+        for j in range(m):
+            if self.ast:
+                sweeps, ok = ast_lumped_step(
+                    self.dt, self.Minv, self.Wc, self.G, p.alpha, p.K_b, p.D_b, p.D_phi_a,
+                    p.D_phi_b, self.W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, self.rho_1,
+                    self.rho_2, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q, self.u,
+                    self.lam, self.H, self.gam)
+            else:
+                sweeps, ok = bm_lumped_step(
+                    self.dt, self.Minv, self.Wc, self.G, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
+                    f_ratio, self.rho_1, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q,
+                    self.u, self.lam, self.H, self.gam)
+            self.sweeps = int(sweeps)
+            where = f"bha_ast ({p.model}, lumped) at t = {t + j * self.dt!r} s"
+            if not ok:
+                return False, (f"{where}: contact solve (wear-flat and stabilizer laws) not "
+                               f"converged in {sweeps} sweeps with W_L = {W_L!r}, T_L = {T_L!r}, "
+                               f"W_c = {W_c!r}, T_c = {T_c!r}, W_f_max = {W_f_max!r}, "
+                               f"f_ratio = {f_ratio!r}")
+            if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.u))):
+                return False, f"{where}: non-finite state q = {self.q!r}, u = {self.u!r}"
+        return True, ""
+
+    def outputs(self):
+        q, u, lam, a = self.q, self.u, self.lam, self.p.alpha
+        if self.ast:
+            Phi_L, Omega_L = ast_phi_L(a, q[0], q[1], q[2]), ast_omega_L(a, u[0], u[1], u[2])
+            lam_b = (lam[4], lam[5])
+        else:
+            Phi_L, Omega_L = q[1], u[1]
+            lam_b = (0.0, 0.0)
+        out = {"V_L": u[0], "Omega_L": Omega_L, "V_b": u[-2], "Omega_b": u[-1],
+               "U_b": q[-2], "Phi_b": q[-1], "U_L": q[0], "Phi_L": Phi_L,
+               "W_f": -lam[0], "T_f": -lam[1], "lambda_T_a": lam[2], "lambda_T_t": lam[3],
+               "lambda_T_ba": lam_b[0], "lambda_T_bt": lam_b[1]}
+        return {**{k: float(v) for k, v in out.items()}, "sweeps": self.sweeps}
+
+
+def _lambda_T(name: str, where: str, unit: str) -> Var:
+    return Var.output(name, 0.0, unit, f"stabilizer friction {where} (2.21-2.24)")
+
+
+class BhaLumped(SteppedSlave):
+    description = ("Lumped BHA of chapters 2 and 4, BM or AST, with stabilizer spatial friction; "
+                   "Moreau midpoint step with the wear-flat and disc laws solved together")
+    variables = (
+        *parameter_vars(BHAParams),
+        *parameter_vars(StabilizerParams),
+        Var.parameter("W_bs", _W_BS, "N", "AST: submerged weight below the tool (4.38; default "
+                      "B_F M_b g)"),
+        Var.parameter("dt", 2e-3, "s", "internal time step"),
+        Var.parameter("U_L_init", 0.0, "m", "initial position above the AST (AST only)"),
+        Var.parameter("U_b_init", 0.0, "m", "initial bit position"),
+        Var.parameter("Phi_b_init", 0.0, "rad", "initial bit angle"),
+        Var.parameter("V_L_init", 0.0, "m/s", "initial velocity above the AST (AST only)"),
+        Var.parameter("V_b_init", 0.0, "m/s", "initial axial bit velocity"),
+        Var.parameter("Omega_init", 0.0, "rad/s", "initial bit rotation speed"),
+        Var.parameter("W_f_init", 0.0, "N", "initial wear-flat force (first guess)"),
+        Var.parameter("T_f_init", 0.0, "N m", "initial wear-flat torque (first guess)"),
+        Var.parameter("lambda_T_a_init", 0.0, "N", "initial stabilizer force, axial (first guess)"),
+        Var.parameter("lambda_T_t_init", 0.0, "N", "initial stabilizer force, tangential"),
+        Var.parameter("lambda_T_ba_init", 0.0, "N", "AST: initial lower stabilizer force, axial"),
+        Var.parameter("lambda_T_bt_init", 0.0, "N", "AST: initial lower stabilizer force, tangential"),
+        Var.input("W_L", 0.0, "N", "axial force of the pipe on the BHA"),
+        Var.input("T_L", 0.0, "N m", "torque of the pipe on the BHA"),
+        Var.input("W_c", 0.0, "N", "cutting force"),
+        Var.input("T_c", 0.0, "N m", "cutting torque"),
+        Var.input("W_f_max", 0.0, "N", "largest wear-flat contact force"),
+        Var.input("f_ratio", 0.0, "m", "wear-flat friction ratio"),
+        Var.output("V_L", 0.0, "m/s", "axial velocity at the pipe interface"),
+        Var.output("Omega_L", 0.0, "rad/s", "angular velocity at the pipe interface"),
+        Var.output("V_b", 0.0, "m/s", "axial bit velocity"),
+        Var.output("Omega_b", 0.0, "rad/s", "angular bit velocity"),
+        Var.output("U_b", 0.0, "m", "axial bit position"),
+        Var.output("Phi_b", 0.0, "rad", "bit angle"),
+        Var.output("U_L", 0.0, "m", "axial position at the pipe interface"),
+        Var.output("Phi_L", 0.0, "rad", "angle at the pipe interface"),
+        Var.output("W_f", 0.0, "N", "wear-flat contact force -lambda_a"),
+        Var.output("T_f", 0.0, "N m", "wear-flat friction torque -lambda_t"),
+        _lambda_T("lambda_T_a", "(upper stabilizer, axial)", "N"),
+        _lambda_T("lambda_T_t", "(upper stabilizer, tangential)", "N"),
+        _lambda_T("lambda_T_ba", "(AST: lower stabilizer, axial)", "N"),
+        _lambda_T("lambda_T_bt", "(AST: lower stabilizer, tangential)", "N"),
+        Var.output("sweeps", 0, "", "block sweeps of the last contact solve"),
+    )
+
+    def make_stepper(self, params):
+        return LumpedBHAComponent(params)

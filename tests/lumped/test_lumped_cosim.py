@@ -1,0 +1,145 @@
+"""Chapters 2 and 4 co-simulated from the lumped pipe, bit-rock (delay) and lumped BHA FMUs.
+
+At macro step = dt the Gauss-Seidel co-simulation (pipe -> bit-rock -> BHA) runs the
+operations of the monolithic solver's step, so the two agree bit for bit; with larger
+macro steps the deviation shrinks like the lag h - dt of the held inputs.
+"""
+import math
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from fmus.bitrock.slave import BitRockComponent
+from fmus.bitrock.stepper import LAG_TOL, behind_cut_front, delay_law
+from fmus.drillpipe.lumped import lumped_pipe_twist_step, midpoint_interval
+from orchestrator.lumped import simulate
+from orchestrator.lumped_system import FMU_FILES, system_description
+from orchestrator.master import simulate as cosimulate
+from orchestrator.presets import chapter2, chapter4
+from orchestrator.system import parse_system
+
+# FMU output -> monolithic record channel
+PAIRS = (("bha.U_b", "U_b"), ("bha.V_b", "V_b"), ("bha.Phi_b", "Phi_b"), ("bha.Omega_b", "Omega_b"),
+         ("bha.U_L", "U"), ("bha.V_L", "V"), ("bha.Phi_L", "Phi"), ("bha.Omega_L", "Omega"),
+         ("bha.W_f", "W_f"), ("bha.T_f", "T_f"), ("bha.lambda_T_a", "lambda_T_a"),
+         ("bha.lambda_T_t", "lambda_T_t"), ("bha.lambda_T_ba", "lambda_T_ba"),
+         ("bha.lambda_T_bt", "lambda_T_bt"), ("bha.sweeps", "sweeps"),
+         ("bitrock.W_c", "W_c"), ("bitrock.T_c", "T_c"), ("bitrock.W_f_max", "W_f_max"),
+         ("bitrock.f_ratio", "f_ratio"), ("bitrock.t_n", "t_n"), ("bitrock.lag", "lag"),
+         ("bitrock.layer", "k"), ("bitrock.Z_b", "Z_b"), ("pipe.W_L", "W_L"), ("pipe.T_L", "T_L"))
+
+CASES = {
+    "ch2 BM, 45 deg": (chapter2("BM", Theta_deg=45.0), 1.0),
+    "ch2 AST, 90 deg, Delta 0.5": (chapter2("AST", Theta_deg=90.0, Delta=0.5), 1.0),
+    # starts 5 mm above the first soft/hard interface: the bit crosses it within the run
+    "ch4 AST, H = b": (chapter4("AST"), 2.0),
+}
+
+
+def _cosim(system, fmus, t_end, **kw):
+    r = cosimulate(parse_system(system_description(system, fmus, t_end, **kw)))
+    assert r.ok, r.message
+    return r
+
+
+def test_fmus_pass_fmpy_validate(lumped_fmus):
+    for name in FMU_FILES.values():
+        assert validate_fmu(str(lumped_fmus / name)) == [], name
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_cosimulation_equals_monolithic_at_macro_step_dt(lumped_fmus, case):
+    system, t_end = CASES[case]
+    layers = system.bitrock.layers
+    start = layers[0].thickness - 5e-3 if len(layers) > 1 else 0.0
+    ours = _cosim(system, lumped_fmus, t_end, U_b_start=start)
+    ref = simulate(system, t_end, U_b_start=start)
+    assert ref.ok, ref.message
+    rec = ref.record
+    np.testing.assert_array_equal(ours.time, rec["t"])
+    # row 0: the monolithic record holds the nominal forces, the FMUs their initial outputs
+    for fmu_name, channel in PAIRS:
+        np.testing.assert_array_equal(ours.values[fmu_name][1:], rec[channel][1:], err_msg=fmu_name)
+    n = system.bitrock.bit.n
+    np.testing.assert_array_equal(ours.values["bitrock.d"][1:], n * rec["d_n"][1:])
+    if case.startswith("ch4"):
+        assert set(rec["k"]) == {1.0, 2.0}      # the interface is crossed
+    if "deg" in case:
+        assert np.max(np.abs(rec["lambda_T_t"])) > 0.0   # the stabilizer friction acts
+
+
+@pytest.mark.parametrize("system", [chapter2("BM", Theta_deg=45.0), chapter4("AST")],
+                         ids=["ch2 BM 45 deg", "ch4 AST"])
+def test_macro_step_convergence(lumped_fmus, system):
+    """Macro step h = k dt, components sub-stepping with inputs held: the deviation from
+    the monolithic run over a 0.4 s transient is first order in the lag h - dt."""
+    dt, t_end = 2.5e-4, 0.4
+    ref = simulate(system, t_end, dt=dt)
+    ks = np.array([8, 4, 2])
+    errs = []
+    for k in ks:
+        r = _cosim(system, lumped_fmus, t_end, dt=dt, macro_step=k * dt)
+        errs.append(np.max(np.abs(r.values["bha.Omega_b"] - ref.record["Omega_b"][::k])))
+    slope = np.polyfit(np.log(ks - 1.0), np.log(errs), 1)[0]
+    # measured 0.98 (BM) and 0.95 (AST); the band allows for the non-smooth contact
+    # events inside the window, a different order (0 or 2) would fall outside it
+    assert 0.8 < slope < 1.2, (errs, slope)
+
+
+def test_pipe_twist_steps_are_exact_at_the_midpoints():
+    """Any sequence of interface speeds, integrated by the midpoint rule (B.36): the twist
+    carried from midpoint to midpoint is Omega_0 t^M - Phi_L^M."""
+    rng = np.random.default_rng(1)
+    h, Omega_0 = 2e-3, 8.0
+    Omega = rng.uniform(-2.0, 12.0, 200)          # Omega_L at t_k
+    Phi_B, theta, h_prev = 0.0, 0.0, 0.0
+    for k in range(199):
+        theta = lumped_pipe_twist_step(midpoint_interval(h_prev, h), theta, Omega_0, Omega[k])
+        h_prev = h
+        Phi_M = Phi_B + 0.5 * h * Omega[k]
+        assert theta == pytest.approx(Omega_0 * (k + 0.5) * h - Phi_M, abs=1e-12)  # round-off
+        Phi_B = Phi_M + 0.5 * h * Omega[k + 1]
+    assert lumped_pipe_twist_step.py_func(h, 0.3, Omega_0, 1.0) == lumped_pipe_twist_step(
+        h, 0.3, Omega_0, 1.0)
+    assert midpoint_interval.py_func(h, h) == midpoint_interval(h, h) == h
+
+
+def test_delay_law_cuts_nothing_behind_the_cut_front_with_no_cut():
+    from fmus.bitrock.laws import bit_constants
+    from fmus.bitrock.formation import Formation
+    from fmus.bitrock.profile import profile_for
+    br = chapter4("AST").bitrock
+    c, f = bit_constants(br.bit), Formation.from_params(br).arrays()
+    tab = profile_for(br.bit).table()
+    args = (f.L, f.eps, f.sigma, f.mu, br.bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab)
+    lag = 2.0 * LAG_TOL
+    cut = delay_law(0.01, 1e-3, lag, False, *args)
+    free = delay_law(0.01, 1e-3, lag, True, *args)
+    assert cut[0] > 0.0 and cut[1] > 0.0
+    assert free[:2] == (0.0, 0.0) and free[2:] == cut[2:]      # wear-flat law unchanged
+    assert delay_law(0.01, 1e-3, 0.5 * LAG_TOL, True, *args) == cut
+    assert delay_law.py_func(0.01, 1e-3, lag, True, *args) == free
+    assert behind_cut_front(lag) and not behind_cut_front(LAG_TOL)
+
+
+@pytest.mark.parametrize("mode", ["stop", "no_cut"])
+def test_bitrock_component_on_backward_rotation(mode, tmp_path):
+    """The bit-rock component of a chapter-2 system turned backwards: "stop" refuses the
+    step naming the cause, "no_cut" takes it with no cutting force."""
+    data = system_description(chapter2("AST"), tmp_path, 1.0, backward=mode)
+    params = data["components"]["bitrock"]["parameters"]
+    comp = BitRockComponent(params)
+    dt = params["dt"]
+    inputs = dict(V_b=params["V_ss"], Omega_b=params["Omega_ss"], U_b=0.0, Phi_b=0.0,
+                  W_f=0.0, T_f=0.0)
+    assert comp.step(0.0, dt, inputs) == (True, "")
+    inputs.update(Omega_b=-1.0, U_b=params["V_ss"] * dt)    # back from the angle 0
+    ok, message = comp.step(dt, dt, inputs)
+    if mode == "stop":
+        assert not ok and "backward rotation" in message, message
+    else:
+        out = comp.outputs()
+        assert ok and out["lag"] > LAG_TOL
+        assert out["W_c"] == out["T_c"] == 0.0 and out["W_f_max"] > 0.0
+        assert math.isfinite(out["d"])
