@@ -129,9 +129,10 @@ def _ch4_layers(df):
                      f"AST/BM median x{ratio.median():.2f} (range {ratio.min():.2f}-{ratio.max():.2f})",
                      _verdict(_share(want.to_numpy()) >= 0.9)))
     n_stop = int((df["status"] != "ok").sum())
-    msgs = df.loc[df["status"] != "ok", "message"].str.slice(0, 60).value_counts()
+    causes = df.loc[df["status"] != "ok", "message"].str.extract(r"s: ([^(;]+)")[0].value_counts()
     rows.append(("runs completed without a stop", "all (no stop reported)",
-                 f"{len(df) - n_stop}/{len(df)}; " + "; ".join(f"{v} x '{k}...'" for k, v in msgs.items()),
+                 f"{len(df) - n_stop}/{len(df)}; stops: "
+                 + "; ".join(f"{v} x {k.strip()}" for k, v in causes.items()),
                  _verdict(n_stop == 0)))
     return rows
 

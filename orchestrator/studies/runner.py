@@ -190,8 +190,7 @@ def run_study(spec: StudySpec, store_path, scheduler: str | None = None,
         futures = [client.submit(execute, t, key=f"run-{t.key}", pure=True) for t in pending]
         bar = tqdm(total=counts["total"], initial=counts["done_before"], unit="run",
                    desc=spec.name, disable=not progress)
-        for fut in as_completed(futures):
-            row, series = fut.result()
+        for fut, (row, series) in as_completed(futures, with_results=True):
             store.write_run(row, series)
             counts["ran"] += 1
             counts["failed"] += not row["valid"]
