@@ -21,7 +21,7 @@ operations in its Gauss-Seidel order pipe -> bit-rock -> BHA (steps 4, 2-3, 5, w
 depend on each other's results within a step), so the two agree bit for bit at macro step dt.
 
 Nothing is allocated per step: the records, the per-layer sums and the delay ring buffer are
-preallocated.  A run stops, keeping the results so far, on bit bounce (d_n < 0, which the
+preallocated.  A run stops, keeping the results so far, on bit bounce (d_n < 0 beyond round-off, which the
 laws of 2.6 / 4.9 exclude), on a delay history too short, on a non-converged contact solve
 or on a non-finite state; the status and a message naming the time and the state are
 returned.  Backward rotation stops the run or is cut-free (``backward``, one of
@@ -51,10 +51,10 @@ from fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
 from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
                                   lumped_matrices)
 from fmus.bitrock.delay import delay_init, delay_step
-from fmus.bitrock.formation import Formation
+from fmus.bitrock.formation import Formation, formation_law
 from fmus.bitrock.laws import bit_constants
 from fmus.bitrock.profile import profile_for
-from fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law
+from fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, contact_rules, in_bounce
 from fmus.common.validation import ParameterError, check_choice, check_range
 from fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
 from orchestrator.dimensionless import table_2_1, table_b_1
@@ -110,7 +110,7 @@ def _run(ast, no_cut, n_steps, dt, stride,
             status = DELAY_SHORT
         elif code == 2:
             status = NON_FINITE
-        elif dout[1] < 0.0:
+        elif in_bounce(n * dout[1]):
             status = BIT_BOUNCE
         elif behind_cut_front(dout[2]) and not no_cut:
             status = BACKWARD
@@ -124,9 +124,11 @@ def _run(ast, no_cut, n_steps, dt, stride,
             stop[6] = dout[0]
             return status, s
         d_n = dout[1]
-        W_c, T_c, W_f_max, f_ratio, k, Z_b = delay_law(
-            U_b_M, n * d_n, dout[2], no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
-            u_tab, thz_tab, thx_tab)
+        # delay_law, its two calls inline (see its docstring)
+        W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(
+            U_b_M, n * d_n, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
+            thx_tab)
+        W_c, T_c, W_f_max = contact_rules(n * d_n, dout[2], no_cut, W_c, T_c, W_f_max)
         Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
         theta = lumped_pipe_twist_step(midpoint_interval(0.0 if s == 0 else dt, dt), theta,
                                        Omega_0, Omega_L)

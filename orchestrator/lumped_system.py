@@ -6,7 +6,7 @@ the lumped BHA with stabilizer friction (BhaLumped.fmu, fmus/bha_ast/lumped_slav
 :func:`system_description` turns a chapter-2 or chapter-4 :class:`SystemParams` into a
 system description (the TOML layout of :mod:`orchestrator.system`, written by
 :func:`orchestrator.drillstring.write_system_file`) with the signal contract of the
-chapter-5 drill string (the same CONNECTIONS) and the initial state of the monolithic
+chapter-5 drill string (CONNECTIONS, the forces exchanged) and the initial state of the monolithic
 solver (:func:`orchestrator.lumped.initial_state`: the nominal solution plus the
 perturbation).  Gauss-Seidel order pipe -> bit-rock -> BHA: in a macro step h = dt the pipe
 gives W_L, T_L at the step's midpoint, the bit-rock component samples the bit at the
@@ -29,11 +29,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.drillstring import CONNECTIONS, _fields, _rock
+from orchestrator.drillstring import _fields, _rock
 from orchestrator.lumped import DT, PERTURBATION, initial_state, nominal_state, weights
 from orchestrator.presets import SystemParams
 
 FMU_FILES = {"pipe": "LumpedPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaLumped.fmu"}
+
+# The architecture's signal contract with the interface forces exchanged (the lumped pipe
+# has no Riemann invariants to offer).
+CONNECTIONS = (
+    ("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"),
+    ("bha.V_L", "pipe.V_L"), ("bha.Omega_L", "pipe.Omega_L"),
+    ("bitrock.W_c", "bha.W_c"), ("bitrock.T_c", "bha.T_c"),
+    ("bitrock.W_f_max", "bha.W_f_max"), ("bitrock.f_ratio", "bha.f_ratio"),
+    ("bha.V_b", "bitrock.V_b"), ("bha.Omega_b", "bitrock.Omega_b"),
+    ("bha.U_b", "bitrock.U_b"), ("bha.Phi_b", "bitrock.Phi_b"),
+    ("bha.W_f", "bitrock.W_f"), ("bha.T_f", "bitrock.T_f"),
+)
 
 OUTPUTS = ("bha.U_b", "bha.V_b", "bha.Phi_b", "bha.Omega_b", "bha.U_L", "bha.V_L", "bha.Phi_L",
            "bha.Omega_L", "bha.W_f", "bha.T_f", "bha.lambda_T_a", "bha.lambda_T_t",

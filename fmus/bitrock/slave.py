@@ -114,7 +114,7 @@ class BitRock(SteppedSlave):
         Var.output("MSE", 0.0, "Pa", "specific energy 2 T_b / (a^2 d) (3.26); 0 while d <= 0"),
         Var.output("layer", 1, "", "layer index k* of the bit's lowest point (4.8)"),
         Var.output("Z_b", 0.0, "m", "engagement in layer k* (4.8)"),
-        Var.output("bounce_steps", 0, "", "internal steps with d_n < 0 so far (bit bounce)"),
+        Var.output("bounce_steps", 0, "", "internal steps in bit bounce so far (d < -BOUNCE_TOL)"),
         Var.output("t_n", 0.0, "s", "delay t_n (2.8; delay model)"),
         Var.output("lag", 0.0, "rad", "angle behind the cut front (delay model, backward rotation)"),
     )

@@ -9,7 +9,8 @@ One step of the component, as the monolithic solver and the FMU both run it:
    one layer is the homogeneous law 5.8, 5.11) with d = n d_n: cutting force and torque
    W_c, T_c and the wear-flat bounds W_f_max, f_ratio that the BHA's implicit step uses.
 
-Bit bounce (d_n < 0, the blade above the rock, Sec. 2.2.2 "total loss of contact"):
+Bit bounce (d_n < 0 beyond round-off, :func:`in_bounce`; the blade above the rock,
+Sec. 2.2.2 "total loss of contact"):
 the blade touches no rock, so the cutting law and the wear-flat bound are both zero:
 W_c = T_c = W_f_max = 0.  This is the law of a lost contact, not a clamp of the state:
 the cut surface keeps its negative d_n, and the steps spent in bounce are counted.
@@ -43,12 +44,35 @@ above the round-off of a torsional stick (~1e-17 rad/s), far below a blade angle
 
 BACKWARD_MODES = ("stop", "no_cut")
 
+BOUNCE_TOL = 1e-9
+"""Depth of cut d [m] below -BOUNCE_TOL counts as bit bounce: far above the drift of an
+axial stick (the bit's velocity is zero to the prox tolerance, ~1e-14 m/s, so d ~ -1e-14 m
+over a delay), far below a depth of cut (nominal ~1 mm)."""
 
-@njit(cache=True)
+
+@njit(cache=True, inline="always")
+def in_bounce(d):
+    """Bit bounce: the blades above the rock, d < -BOUNCE_TOL (Sec. 2.2.2, lost contact)."""
+    return d < -BOUNCE_TOL
+
+
+@njit(cache=True, inline="always")
 def behind_cut_front(lag):
     """The bit turns backwards: it is more than LAG_TOL behind the furthest angle reached
     (the lag of :func:`fmus.bitrock.delay.delay_step`; excluded by the laws 2.6 / 4.9)."""
     return lag > LAG_TOL
+
+
+@njit(cache=True, inline="always")
+def contact_rules(d, lag, no_cut, W_c, T_c, W_f_max):
+    """The law's values where the blades do not cut: bit bounce (:func:`in_bounce`, lost
+    contact: no cutting force and no wear-flat bound, module doc) and, with ``no_cut``, the bit behind
+    its cut front (no cutting force, the wear-flat law kept).  Returns (W_c, T_c, W_f_max)."""
+    if in_bounce(d):
+        return 0.0, 0.0, 0.0
+    if no_cut and behind_cut_front(lag):
+        return 0.0, 0.0, W_f_max
+    return W_c, T_c, W_f_max
 
 
 @njit(cache=True)
@@ -56,13 +80,12 @@ def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
                   thx_tab):
     """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b and total depth of cut d.
 
-    :func:`~fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts (d >= 0);
-    zero cutting force and wear-flat bound in bit bounce (d < 0, see the module doc).
+    :func:`~fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts;
+    zero cutting force and wear-flat bound in bit bounce (:func:`contact_rules`).
     """
     W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
                                                         zeta_star, xi, u_tab, thz_tab, thx_tab)
-    if d < 0.0:
-        return 0.0, 0.0, 0.0, f_ratio, k, Z_b
+    W_c, T_c, W_f_max = contact_rules(d, 0.0, False, W_c, T_c, W_f_max)
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
 
@@ -70,11 +93,13 @@ def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
 def delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
               thz_tab, thx_tab):
     """:func:`interface_law` under the delay model (2.7-2.8): with ``no_cut`` the blades cut
-    nothing while the bit is behind its cut front (W_c = T_c = 0, the wear-flat law kept)."""
-    W_c, T_c, W_f_max, f_ratio, k, Z_b = interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
+    nothing while the bit is behind its cut front (W_c = T_c = 0, the wear-flat law kept).
+
+    The monolithic lumped loop makes the same two calls inline: a call level with array
+    arguments costs numba about as much as the law itself (~0.1 us)."""
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
                                                         zeta_star, xi, u_tab, thz_tab, thx_tab)
-    if no_cut and behind_cut_front(lag):
-        return 0.0, 0.0, W_f_max, f_ratio, k, Z_b
+    W_c, T_c, W_f_max = contact_rules(d, lag, no_cut, W_c, T_c, W_f_max)
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
 
@@ -150,7 +175,7 @@ class BitRockStepper:
                                                  Phi_b + 0.5 * dt * Omega_b, U_b)
             self.lag = self.delay.lag
         self.k += 1
-        self.n_bounce_steps += self.d_n < 0.0
+        self.n_bounce_steps += in_bounce(self.consts.n * self.d_n)
         self._evaluate(U_b)
 
     def report(self, W_f: float, T_f: float):
