@@ -11,7 +11,8 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from fmus.bitrock.slave import BitRockComponent
-from fmus.bitrock.stepper import LAG_TOL, behind_cut_front, delay_law
+from fmus.bitrock.stepper import (BOUNCE_TOL, LAG_TOL, behind_cut_front, contact_rules,
+                                  delay_law, in_bounce)
 from fmus.drillpipe.lumped import lumped_pipe_twist_step, midpoint_interval
 from orchestrator.lumped import simulate
 from orchestrator.lumped_system import FMU_FILES, system_description
@@ -121,6 +122,17 @@ def test_delay_law_cuts_nothing_behind_the_cut_front_with_no_cut():
     assert delay_law(0.01, 1e-3, 0.5 * LAG_TOL, True, *args) == cut
     assert delay_law.py_func(0.01, 1e-3, lag, True, *args) == free
     assert behind_cut_front(lag) and not behind_cut_front(LAG_TOL)
+
+
+def test_lost_contact_rules():
+    """Bounce only beyond round-off: no force and no wear-flat bound; the drift of an axial
+    stick (d ~ -1e-14 m) keeps the law; behind the cut front only the cutting stops."""
+    assert contact_rules(-2.0 * BOUNCE_TOL, 0.0, False, 5.0, 6.0, 7.0) == (0.0, 0.0, 0.0)
+    assert contact_rules(-1e-14, 0.0, False, 5.0, 6.0, 7.0) == (5.0, 6.0, 7.0)
+    assert contact_rules(1e-3, 2.0 * LAG_TOL, True, 5.0, 6.0, 7.0) == (0.0, 0.0, 7.0)
+    assert contact_rules(1e-3, 2.0 * LAG_TOL, False, 5.0, 6.0, 7.0) == (5.0, 6.0, 7.0)
+    assert contact_rules.py_func(-1.0, 0.0, False, 5.0, 6.0, 7.0) == (0.0, 0.0, 0.0)
+    assert in_bounce(-2.0 * BOUNCE_TOL) and not in_bounce(-BOUNCE_TOL)
 
 
 @pytest.mark.parametrize("mode", ["stop", "no_cut"])
