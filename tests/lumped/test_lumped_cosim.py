@@ -15,10 +15,11 @@ from fmus.bitrock.stepper import (BOUNCE_TOL, LAG_TOL, behind_cut_front, contact
                                   delay_law, in_bounce)
 from fmus.drillpipe.lumped import lumped_pipe_twist_step, midpoint_interval
 from orchestrator.lumped import simulate
+from orchestrator.drillstring import write_system_file
 from orchestrator.lumped_system import FMU_FILES, system_description
 from orchestrator.master import simulate as cosimulate
 from orchestrator.presets import chapter2, chapter4
-from orchestrator.system import parse_system
+from orchestrator.system import load_system, parse_system
 
 # FMU output -> monolithic record channel
 PAIRS = (("bha.U_b", "U_b"), ("bha.V_b", "V_b"), ("bha.Phi_b", "Phi_b"), ("bha.Omega_b", "Omega_b"),
@@ -68,6 +69,17 @@ def test_cosimulation_equals_monolithic_at_macro_step_dt(lumped_fmus, case):
         assert set(rec["k"]) == {1.0, 2.0}      # the interface is crossed
     if "deg" in case:
         assert np.max(np.abs(rec["lambda_T_t"])) > 0.0   # the stabilizer friction acts
+
+
+def test_system_file_round_trip(lumped_fmus, tmp_path):
+    """The chapter-4 system (layers as JSON, string parameters) written as TOML and read
+    back runs the same co-simulation."""
+    data = system_description(chapter4("BM"), lumped_fmus, 0.1)
+    from_file = cosimulate(load_system(write_system_file(data, tmp_path / "ch4.toml")))
+    direct = cosimulate(parse_system(data))
+    assert from_file.ok and direct.ok, (from_file.message, direct.message)
+    for name, values in direct.values.items():
+        np.testing.assert_array_equal(from_file.values[name], values, err_msg=name)
 
 
 @pytest.mark.parametrize("system", [chapter2("BM", Theta_deg=45.0), chapter4("AST")],
