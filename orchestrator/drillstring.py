@@ -19,8 +19,9 @@ from orchestrator.steady_state import steady_state
 
 FMU_FILES = {"pipe": "DrillPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaAst.fmu"}
 
+FORCE_COUPLING = (("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"))
+WAVE_COUPLING = (("pipe.alpha_a_L", "bha.alpha_a_L"), ("pipe.alpha_t_L", "bha.alpha_t_L"))
 CONNECTIONS = (
-    ("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"),
     ("bha.V_L", "pipe.V_L"), ("bha.Omega_L", "pipe.Omega_L"),
     ("bitrock.W_c", "bha.W_c"), ("bitrock.T_c", "bha.T_c"),
     ("bitrock.W_f_max", "bha.W_f_max"), ("bitrock.f_ratio", "bha.f_ratio"),
@@ -59,8 +60,13 @@ def _rock(bitrock) -> dict:
 
 def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: float | None = None,
                        algorithm: str = "gauss-seidel", dV_b: float = 1e-4,
-                       outputs=OUTPUTS) -> dict:
-    """The system description dict (see the module doc); macro_step defaults to the PDE step."""
+                       outputs=OUTPUTS, coupling: str = "force") -> dict:
+    """The system description dict (see the module doc); macro_step defaults to the PDE step.
+
+    ``coupling``: "force" exchanges W_L, T_L (Algorithm 5.1); "wave" sends the pipe's
+    incoming Riemann invariants and lets the BHA close the transmission line
+    (fmus/bha_ast/slave.py), stable for macro steps well above the PDE step.
+    """
     ss = steady_state(system.pipe, system.bha, system.bitrock, system.rig)
     dt = system.pipe.dt
     V_init = ss.V_0 + dV_b
@@ -72,12 +78,14 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: 
     bitrock = {**_fields(br.bit, "bit."), **_rock(br), "doc_model": br.doc_model,
                "n_theta": br.n_theta, "dt": dt, "V_ss": ss.V_0, "Omega_ss": ss.Omega_0}
     bha = {**_fields(system.bha), "dt": dt, "V_init": V_init, "Omega_init": ss.Omega_0,
-           "U_L_init": ss.U_L0, "W_f_init": ss.W_f0, "T_f_init": ss.T_f0}
+           "U_L_init": ss.U_L0, "W_f_init": ss.W_f0, "T_f_init": ss.T_f0,
+           "coupling": coupling, "Z_a": system.pipe.Z_a, "Z_t": system.pipe.Z_t}
+    interface = {"force": FORCE_COUPLING, "wave": WAVE_COUPLING}[coupling]
     return {
         "start_time": 0.0, "stop_time": float(t_end),
         "macro_step": float(dt if macro_step is None else macro_step),
         "algorithm": algorithm, "order": ["pipe", "bitrock", "bha"],
-        "outputs": list(outputs), "connections": [list(c) for c in CONNECTIONS],
+        "outputs": list(outputs), "connections": [list(c) for c in interface + CONNECTIONS],
         "components": {
             name: {"fmu": str(fmu_dir / FMU_FILES[name]), "parameters": params}
             for name, params in (("pipe", pipe), ("bitrock", bitrock), ("bha", bha))},

@@ -8,6 +8,19 @@ implicit Moreau step with the prox (5.36-5.41) is solved here, with the bounds h
 the macro step (sub-stepped in whole internal steps dt).  The initial state (U_b = Phi_b
 = 0) is given by V_init, Omega_init, U_L_init (AST spring, C.10), W_f_init, T_f_init
 (the steady state of Appendix C.1 plus the master's perturbation).
+
+Coupling to the pipe (parameter ``coupling``):
+
+- "force" (default): the interface force and torque W_L, T_L are inputs, held over the
+  macro step (the exchange of Algorithm 5.1);
+- "wave": the pipe's incoming (downward) Riemann invariants alpha_a_L, alpha_t_L at x = L
+  are inputs and the BHA closes the transmission line itself at every internal step,
+  W_L = Z_a (alpha_a_L - V_L), T_L = Z_t (alpha_t_L - Omega_L) (5.26-5.27, 5.43), with the
+  pipe's characteristic impedances Z_a = A E / c_a, Z_t = J G / c_t as parameters.  The
+  pipe then acts on the BHA as a damper Z driven by the held incoming wave, so the
+  coupling stays stable for macro steps far beyond the PDE step (up to the travel time
+  L / c, within which the incoming wave is already determined upstream).  At macro step
+  = PDE step both couplings are the same scheme (equal to round-off).
 """
 from __future__ import annotations
 
@@ -15,8 +28,10 @@ from fmus.bha_ast.params import BHAParams
 from fmus.bha_ast.stepper import BHAStepError, BHAStepper
 from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from fmus.common.substeps import substep_count, warm_up
+from fmus.common.validation import check_choice, check_range
 
 _INPUTS = ("W_L", "T_L", "W_c", "T_c", "W_f_max", "f_ratio")
+COUPLINGS = ("force", "wave")
 
 
 class BHAComponent:
@@ -24,21 +39,28 @@ class BHAComponent:
 
     def __init__(self, params: dict):
         p = build_params(BHAParams, params)
+        self.wave = check_choice("bha.coupling", params["coupling"], COUPLINGS) == "wave"
+        self.Z_a = check_range("bha.Z_a", params["Z_a"], 0.0, lo_open=self.wave)
+        self.Z_t = check_range("bha.Z_t", params["Z_t"], 0.0, lo_open=self.wave)
         self.dt = params["dt"]
         V = params["V_init"]
         self.bha = BHAStepper(p, V_b=V, V_L=V, Omega_b=params["Omega_init"],
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
                               W_f=params["W_f_init"], T_f=params["T_f_init"])
-        warm_up(self, self.dt, dict.fromkeys(_INPUTS, 0.0))
+        warm_up(self, self.dt, dict.fromkeys(_INPUTS + ("alpha_a_L", "alpha_t_L"), 0.0))
 
     def step(self, t, dt, inputs):
         m, message = substep_count("bha_ast", t, dt, self.dt)
         if not m:
             return False, message
-        args = [inputs[k] for k in _INPUTS]
+        b = self.bha
+        W_L, T_L, W_c, T_c, W_f_max, f_ratio = [inputs[k] for k in _INPUTS]
         try:
             for _ in range(m):
-                self.bha.step(self.dt, *args)
+                if self.wave:   # transmission line closed with the current velocities
+                    W_L = self.Z_a * (inputs["alpha_a_L"] - b.V_L)
+                    T_L = self.Z_t * (inputs["alpha_t_L"] - b.Omega_L)
+                b.step(self.dt, W_L, T_L, W_c, T_c, W_f_max, f_ratio)
         except BHAStepError as err:
             return False, str(err)
         return True, ""
@@ -60,12 +82,18 @@ class BhaAst(SteppedSlave):
         Var.parameter("U_L_init", 0.0, "m", "initial interface position U_L (AST: C.10, U_b = 0)"),
         Var.parameter("W_f_init", 0.0, "N", "initial wear-flat force (prox start)"),
         Var.parameter("T_f_init", 0.0, "N m", "initial wear-flat torque (prox start)"),
+        Var.parameter("coupling", "force", "", "pipe coupling: force (W_L, T_L inputs) or "
+                      "wave (incoming Riemann invariants, see the FMU documentation)"),
+        Var.parameter("Z_a", 0.0, "N s/m", "pipe axial impedance A E / c_a (wave coupling)"),
+        Var.parameter("Z_t", 0.0, "N m s/rad", "pipe torsional impedance J G / c_t (wave coupling)"),
         Var.input("W_L", 0.0, "N", "axial force of the pipe on the BHA"),
         Var.input("T_L", 0.0, "N m", "torque of the pipe on the BHA"),
         Var.input("W_c", 0.0, "N", "cutting force"),
         Var.input("T_c", 0.0, "N m", "cutting torque"),
         Var.input("W_f_max", 0.0, "N", "largest wear-flat contact force"),
         Var.input("f_ratio", 0.0, "m", "wear-flat friction ratio"),
+        Var.input("alpha_a_L", 0.0, "m/s", "incoming axial Riemann invariant at x = L (wave coupling)"),
+        Var.input("alpha_t_L", 0.0, "rad/s", "incoming torsional invariant at x = L (wave coupling)"),
         Var.output("V_L", 0.0, "m/s", "axial velocity at the pipe interface (5.42a / 5.45a)"),
         Var.output("Omega_L", 0.0, "rad/s", "angular velocity at the pipe interface (5.46)"),
         Var.output("V_b", 0.0, "m/s", "axial bit velocity"),

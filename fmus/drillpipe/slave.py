@@ -38,7 +38,8 @@ class PipeComponent:
 
     def outputs(self):
         s = self.pipe
-        return {"W_L": s.W_L, "T_L": s.T_L, "T_0": s.T_0, "V_0": s.V_0}
+        return {"W_L": s.W_L, "T_L": s.T_L, "T_0": s.T_0, "V_0": s.V_0,
+                "alpha_a_L": float(s.alpha_a[-1]), "alpha_t_L": float(s.alpha_t[-1])}
 
 
 class DrillPipe(SteppedSlave):
@@ -57,6 +58,8 @@ class DrillPipe(SteppedSlave):
         Var.output("T_L", 0.0, "N m", "torque of the pipe on the BHA (5.43b)"),
         Var.output("T_0", 0.0, "N m", "surface torque T(t, 0)"),
         Var.output("V_0", 0.0, "m/s", "hook speed V(t, 0)"),
+        Var.output("alpha_a_L", 0.0, "m/s", "incoming axial Riemann invariant at x = L (5.26a)"),
+        Var.output("alpha_t_L", 0.0, "rad/s", "incoming torsional invariant at x = L (5.27a)"),
     )
 
     def make_stepper(self, params):

@@ -205,3 +205,25 @@ def test_non_finite_values_are_refused(drill_fmus):
     assert "V_L" in inst.messages(0) and "0.001" in inst.messages(0), inst.messages(0)
     f.terminate()
     f.freeInstance()
+
+
+def test_wave_coupling(drill_fmus):
+    """Transmission-line coupling (the BHA closes W_L = Z_a (alpha_a_L - V_L) itself):
+    the same scheme as the force exchange at macro step = PDE step (to round-off), and
+    stable at a macro step of 20 ms where the force exchange blows up (BM, nominal point)."""
+    s = chapter5(model="BM")
+    force = cosimulate(parse_system(system_description(s, drill_fmus, 0.3)))
+    wave = cosimulate(parse_system(system_description(s, drill_fmus, 0.3, coupling="wave")))
+    for name, values in force.values.items():
+        scale = np.max(np.abs(values)) or 1.0
+        # Z (alpha - V) vs Z/2 (alpha - beta): the same number up to rounding, amplified
+        # over 300 steps of an O(1)-conditioned scheme
+        np.testing.assert_allclose(wave.values[name], values, rtol=0, atol=1e-12 * scale,
+                                   err_msg=name)
+    h = 0.02
+    runs = {c: cosimulate(parse_system(system_description(s, drill_fmus, 80.0, macro_step=h,
+                                                          coupling=c)))
+            for c in ("force", "wave")}
+    peak = {c: np.max(np.abs(r.values["bha.V_b"])) for c, r in runs.items()}
+    assert peak["force"] > 1.0           # m/s: the explicit force exchange has blown up
+    assert peak["wave"] < 0.2            # m/s: the limit cycle peaks at ~0.06 m/s
