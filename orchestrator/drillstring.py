@@ -36,19 +36,20 @@ OUTPUTS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.P
            "pipe.T_0", "pipe.V_0")
 
 
-def _fields(obj, prefix: str = "") -> dict:
+def parameter_values(obj, prefix: str = "") -> dict:
     """Scalar fields of a parameter dataclass by FMU parameter name (nested: 'bit.a')."""
     out = {}
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         if dataclasses.is_dataclass(value):
-            out.update(_fields(value, f"{prefix}{f.name}."))
+            out.update(parameter_values(value, f"{prefix}{f.name}."))
         elif isinstance(value, (int, float, str)) and not isinstance(value, bool):
             out[prefix + f.name] = value
     return out
 
 
-def _rock(bitrock) -> dict:
+def rock_parameters(bitrock) -> dict:
+    """The bit-rock FMU's rock parameters: homogeneous (epsilon, sigma, mu) or layers JSON."""
     layers = bitrock.layers
     if len(layers) == 1:
         x = layers[0]
@@ -71,13 +72,13 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: 
     dt = system.pipe.dt
     V_init = ss.V_0 + dV_b
     fmu_dir = Path(fmu_dir)
-    pipe = {**_fields(system.pipe), "V_ss": ss.V_0, "H_ss": system.rig.H_0,
+    pipe = {**parameter_values(system.pipe), "V_ss": ss.V_0, "H_ss": system.rig.H_0,
             "Omega_ss": ss.Omega_0, "T0_ss": ss.T_00,
             "H_0": system.rig.H_0, "Omega_0": system.rig.Omega_0}
     br = system.bitrock
-    bitrock = {**_fields(br.bit, "bit."), **_rock(br), "doc_model": br.doc_model,
+    bitrock = {**parameter_values(br.bit, "bit."), **rock_parameters(br), "doc_model": br.doc_model,
                "n_theta": br.n_theta, "dt": dt, "V_ss": ss.V_0, "Omega_ss": ss.Omega_0}
-    bha = {**_fields(system.bha), "dt": dt, "V_init": V_init, "Omega_init": ss.Omega_0,
+    bha = {**parameter_values(system.bha), "dt": dt, "V_init": V_init, "Omega_init": ss.Omega_0,
            "U_L_init": ss.U_L0, "W_f_init": ss.W_f0, "T_f_init": ss.T_f0,
            "coupling": coupling, "Z_a": system.pipe.Z_a, "Z_t": system.pipe.Z_t}
     interface = {"force": FORCE_COUPLING, "wave": WAVE_COUPLING}[coupling]

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.drillstring import _fields, _rock
+from orchestrator.drillstring import parameter_values, rock_parameters
 from orchestrator.lumped import DT, PERTURBATION, initial_state, nominal_state, weights
 from orchestrator.presets import SystemParams
 
@@ -67,16 +67,16 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, dt: float = 
     init = initial_state(system, nom, perturbation, U_b_start)
     W_up, W_bs = weights(system)
     rig = system.rig
-    pipe = {**_fields(system.pipe), "W_s": W_up, "theta_init": init.theta,
+    pipe = {**parameter_values(system.pipe), "W_s": W_up, "theta_init": init.theta,
             "V_init": float(init.u[0]), "H_init": rig.H_0, "H_0": rig.H_0, "Omega_0": rig.Omega_0}
     br = system.bitrock
-    bitrock = {**_fields(br.bit, "bit."), **_rock(br), "doc_model": "delay", "n_theta": br.n_theta,
+    bitrock = {**parameter_values(br.bit, "bit."), **rock_parameters(br), "doc_model": "delay", "n_theta": br.n_theta,
                "dt": dt, "V_ss": nom.V_0, "Omega_ss": rig.Omega_0, "U_ss": U_b_start,
                "backward": backward}
     q, u, lam = (x.tolist() for x in (init.q, init.u, init.lam))
     ast = system.bha.model == "AST"
     lam_T = lam[2:] if ast else lam[2:] + [0.0, 0.0]
-    bha = {**_fields(system.bha), **_fields(system.stabilizer), "W_bs": W_bs, "dt": dt,
+    bha = {**parameter_values(system.bha), **parameter_values(system.stabilizer), "W_bs": W_bs, "dt": dt,
            "U_L_init": q[0], "U_b_init": q[-2], "Phi_b_init": q[-1],
            "V_L_init": u[0], "V_b_init": u[-2], "Omega_init": u[-1],
            "W_f_init": -lam[0], "T_f_init": -lam[1],
