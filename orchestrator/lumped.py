@@ -266,7 +266,10 @@ def nominal_state(s: SystemParams) -> Nominal:
             f"RigInputs.H_0 = {s.rig.H_0!r} N gives a nominal ROP V_0 <= 0 (eq. 2.32): the weight "
             f"on bit W_s - H_0 = {s.pipe.W_s - s.rig.H_0:g} N does not exceed the wear-flat force "
             f"n a sigma l_n = {W_f0:g} N; allowed range [0, {s.pipe.W_s - W_f0:g}) N")
-    V_0 = brentq(residual, 0.0, excess / (s.pipe.D + K_c), xtol=1e-16, rtol=1e-15)
+    V_hi = excess / (s.pipe.D + K_c)   # the root without wall friction, an upper bound
+    # without wall friction (rho = 0) V_hi is the root itself; rounding may leave its
+    # residual a hair above zero, which would break the bracket
+    V_0 = V_hi if residual(V_hi) >= 0.0 else brentq(residual, 0.0, V_hi, xtol=1e-16, rtol=1e-15)
     t_n0 = 2.0 * math.pi / (c.n * Om)
     d_n0 = V_0 * t_n0
     W_c0 = c.a * c.zeta_star * rock.epsilon * c.n * d_n0
