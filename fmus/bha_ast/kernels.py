@@ -74,6 +74,7 @@ def wearflat_prox(v_a, v_t, G_aa, G_at, G_tt, W_f_max, f_ratio, tol, max_iter, l
     tol_t = tol * f_ratio * W_f_max
     lambda_a = lam[0]
     lambda_t = lam[1]
+    regime = -1
     for k in range(1, max_iter + 1):
         new_a = prox_C_a(lambda_a - r_a * (v_a + G_aa * lambda_a + G_at * lambda_t), W_f_max)
         new_t = prox_C_t(lambda_t - r_t * (v_t + G_at * new_a + G_tt * lambda_t), new_a, f_ratio)
@@ -84,9 +85,73 @@ def wearflat_prox(v_a, v_t, G_aa, G_at, G_tt, W_f_max, f_ratio, tol, max_iter, l
             lam[0] = lambda_a
             lam[1] = lambda_t
             return k, True
+        # Active-set finish: once two sweeps agree on the contact regime, solve that
+        # regime's linear equations directly and keep the result if the sweep leaves it
+        # in place (the same fixed point, reached without the linear tail).
+        now = _regime(lambda_a, lambda_t, W_f_max, f_ratio)
+        if now == regime:
+            ok, cand_a, cand_t = _regime_solution(now, v_a, v_t, G_aa, G_at, G_tt, W_f_max,
+                                                  f_ratio, lambda_a, lambda_t)
+            if ok:
+                chk_a = prox_C_a(cand_a - r_a * (v_a + G_aa * cand_a + G_at * cand_t), W_f_max)
+                chk_t = prox_C_t(cand_t - r_t * (v_t + G_at * chk_a + G_tt * cand_t), chk_a,
+                                 f_ratio)
+                if abs(chk_a - cand_a) <= tol_a and abs(chk_t - cand_t) <= tol_t:
+                    lam[0] = chk_a
+                    lam[1] = chk_t
+                    return k + 1, True
+        regime = now
     lam[0] = lambda_a
     lam[1] = lambda_t
     return max_iter, False
+
+
+@njit(cache=True)
+def _regime(lambda_a, lambda_t, W_f_max, f_ratio):
+    """Contact regime of an iterate: 3 * (axial state) + (torsional state), with axial
+    0 = lift-off (lambda_a = 0), 1 = full contact (-W_f_max), 2 = stick (interior) and
+    torsional 0 = stick (interior), 1 = slip on the upper bound, 2 = slip on the lower."""
+    if lambda_a == 0.0:
+        ax = 0
+    elif lambda_a == -W_f_max:
+        ax = 1
+    else:
+        ax = 2
+    bound = -f_ratio * lambda_a
+    if lambda_t == bound and bound != 0.0:
+        tor = 1
+    elif lambda_t == -bound and bound != 0.0:
+        tor = 2
+    else:
+        tor = 0
+    return 3 * ax + tor
+
+
+@njit(cache=True)
+def _regime_solution(regime, v_a, v_t, G_aa, G_at, G_tt, W_f_max, f_ratio, lambda_a, lambda_t):
+    """(ok, lambda_a, lambda_t) solving the wear-flat laws in one contact regime exactly:
+    the stuck components' end velocities vanish, the others sit on their bounds."""
+    ax = regime // 3
+    tor = regime - 3 * ax
+    if ax == 0:
+        return True, 0.0, 0.0
+    if ax == 1:
+        a = -W_f_max
+        if tor == 0:
+            return True, a, -(v_t + G_at * a) / G_tt
+        return True, a, (-f_ratio * a if tor == 1 else f_ratio * a)
+    # axial stick: V_b^E = v_a + G_aa a + G_at t = 0
+    if tor == 0:   # and torsional stick: Omega_b^E = v_t + G_at a + G_tt t = 0
+        det = G_aa * G_tt - G_at * G_at
+        if det <= 0.0:
+            return False, lambda_a, lambda_t
+        return True, (-v_a * G_tt + G_at * v_t) / det, (-G_aa * v_t + G_at * v_a) / det
+    s = -f_ratio if tor == 1 else f_ratio          # lambda_t = s lambda_a on its bound
+    den = G_aa + G_at * s
+    if den <= 0.0:
+        return False, lambda_a, lambda_t
+    a = -v_a / den
+    return True, a, s * a
 
 
 @njit(cache=True)

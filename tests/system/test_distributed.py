@@ -95,3 +95,12 @@ def test_cfl_violation_is_rejected():
     s = chapter5()
     with pytest.raises(ParameterError, match="axial Courant number"):
         pipe_grid(s.pipe, N_a=201)
+
+
+def test_prox_iteration_budget_in_the_ast_limit_cycle():
+    """The active-set finish of the wear-flat prox: in the nominal AST limit cycle (axial
+    stick-slip, spline-coupled Delassus matrix) the sweeps stay at a handful per step
+    (the plain sweep contracts by ~0.33 and needed ~25 to reach tol = 1e-12)."""
+    r = simulate(initial_model(chapter5(model="AST")), 20.0)
+    it = r.values["bha.prox_iter"][r.time > 10]
+    assert it.max() <= 6 and it.mean() < 3.5
