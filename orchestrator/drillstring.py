@@ -19,8 +19,10 @@ from orchestrator.steady_state import steady_state
 
 FMU_FILES = {"pipe": "DrillPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaAst.fmu"}
 
+# The pipe -> BHA half of the interface: forces (Algorithm 5.1) or incoming waves.
 FORCE_COUPLING = (("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"))
 WAVE_COUPLING = (("pipe.alpha_a_L", "bha.alpha_a_L"), ("pipe.alpha_t_L", "bha.alpha_t_L"))
+# The rest of the architecture's signal contract, the same for every chapter.
 CONNECTIONS = (
     ("bha.V_L", "pipe.V_L"), ("bha.Omega_L", "pipe.Omega_L"),
     ("bitrock.W_c", "bha.W_c"), ("bitrock.T_c", "bha.T_c"),

@@ -29,7 +29,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.drillstring import parameter_values, rock_parameters
+from orchestrator.drillstring import CONNECTIONS as BASE_CONNECTIONS
+from orchestrator.drillstring import FORCE_COUPLING, parameter_values, rock_parameters
 from orchestrator.lumped import DT, PERTURBATION, initial_state, nominal_state, weights
 from orchestrator.presets import SystemParams
 
@@ -37,15 +38,7 @@ FMU_FILES = {"pipe": "LumpedPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaLump
 
 # The architecture's signal contract with the interface forces exchanged (the lumped pipe
 # has no Riemann invariants to offer).
-CONNECTIONS = (
-    ("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"),
-    ("bha.V_L", "pipe.V_L"), ("bha.Omega_L", "pipe.Omega_L"),
-    ("bitrock.W_c", "bha.W_c"), ("bitrock.T_c", "bha.T_c"),
-    ("bitrock.W_f_max", "bha.W_f_max"), ("bitrock.f_ratio", "bha.f_ratio"),
-    ("bha.V_b", "bitrock.V_b"), ("bha.Omega_b", "bitrock.Omega_b"),
-    ("bha.U_b", "bitrock.U_b"), ("bha.Phi_b", "bitrock.Phi_b"),
-    ("bha.W_f", "bitrock.W_f"), ("bha.T_f", "bitrock.T_f"),
-)
+CONNECTIONS = FORCE_COUPLING + BASE_CONNECTIONS
 
 OUTPUTS = ("bha.U_b", "bha.V_b", "bha.Phi_b", "bha.Omega_b", "bha.U_L", "bha.V_L", "bha.Phi_L",
            "bha.Omega_L", "bha.W_f", "bha.T_f", "bha.lambda_T_a", "bha.lambda_T_t",
