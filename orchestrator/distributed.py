@@ -10,6 +10,12 @@ Each step of length dt (the PDE step) runs, in the exchange order of the co-simu
 3. BHA (steps 4-7): Moreau midpoint step with the wear-flat prox (5.36-5.41), giving the
    velocities used by the next pipe and bit-rock steps (5.42 / 5.45-5.46).
 
+Regimes the laws exclude are counted, not hidden: steps in bit bounce (d < 0 beyond
+round-off, :func:`fmus.bitrock.stepper.in_bounce`) and steps that end with the bit turning
+backwards (Omega_b < 0, which the thesis does not consider, Sec. 5.3.4.1) are reported in
+the run's metadata (``bounce_steps``, ``backward_steps``); a run with either is outside the
+validity of the rate-independent laws.
+
 The kernels are the components' own (:mod:`fmus.drillpipe.kernels`,
 :mod:`fmus.bitrock.transport`, :mod:`fmus.bitrock.stepper`, :mod:`fmus.bha_ast.kernels`),
 stepped on the arrays of the components' steppers, so this loop and the FMU
@@ -26,7 +32,7 @@ from numba import njit
 
 from fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
 from fmus.bha_ast.stepper import BHAStepper
-from fmus.bitrock.stepper import BitRockStepper, interface_law
+from fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
 from fmus.bitrock.transport import transport_step
 from fmus.common.validation import ParameterError, check_range
 from fmus.drillpipe.kernels import pipe_step
@@ -114,7 +120,7 @@ def _run(n_steps, every, dt, H_0, Omega_0,
          upsilon, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
          ast, M, I, D_phi, W_g, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol,
          max_iter, q, u, lam, out):
-    """The loop of the module doc; returns (status, steps done, bounce steps)."""
+    """The loop of the module doc; returns (status, steps done, bounce steps, backward steps)."""
     i_b = 1 if ast else 0
     n_theta = upsilon.shape[0] - 1
     d = n * upsilon[n_theta]
@@ -123,17 +129,18 @@ def _run(n_steps, every, dt, H_0, Omega_0,
     _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
             W_L, T_L, T_0, V_0)
     bounce = 0
+    backward = 0
     for k in range(n_steps):
         V_L = u[0]
         Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
         W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
                                        Omega_0, C_a, C_t, dt, k_a, k_t, Z_a, Z_t)
         if not (math.isfinite(W_L) and math.isfinite(T_L)):
-            return 4, k, bounce
+            return 4, k, bounce, backward
         if transport_step(upsilon, u[i_b], u[i_b + 1], dt, n) < 0:
-            return 3, k, bounce
+            return 3, k, bounce, backward
         d = n * upsilon[n_theta]
-        bounce += d < 0.0
+        bounce += in_bounce(d)
         W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
             q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
             thx_tab)
@@ -144,13 +151,14 @@ def _run(n_steps, every, dt, H_0, Omega_0,
             n_iter, ok = bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
                                  tol, max_iter, q, u, lam)
         if not ok:
-            return 1, k, bounce
+            return 1, k, bounce, backward
         if not (math.isfinite(u[0]) and math.isfinite(u[1]) and math.isfinite(u[-1])):
-            return 2, k, bounce
+            return 2, k, bounce, backward
+        backward += u[i_b + 1] < 0.0
         if (k + 1) % every == 0:
             _record(out, (k + 1) // every, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max,
                     f_ratio, layer, W_L, T_L, T_0, V_0)
-    return 0, n_steps, bounce
+    return 0, n_steps, bounce, backward
 
 
 def whole_steps(name: str, duration: float, dt: float) -> int:
@@ -180,7 +188,7 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     ast = bha.ast
     Minv = bha.Minv if ast else np.zeros((3, 3))
     t0 = _time.perf_counter()
-    status, done, bounce = _run(
+    status, done, bounce, backward = _run(
         n_steps, every, dt, sysp.rig.H_0, sysp.rig.Omega_0,
         pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, g.C_a, g.C_t, p.k_a, p.k_t,
         p.Z_a, p.Z_t, pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0,
@@ -195,7 +203,7 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     values = {name: out[:rows, j].copy() for j, name in enumerate(COLUMNS)}
     meta = dict(solver="monolithic", model=bp.model, dt=dt, dt_out=every * dt, t_end=t_end,
                 N_a=g.N_a, N_t=g.N_t, C_a=g.C_a, C_t=g.C_t, n_theta=sysp.bitrock.n_theta,
-                bounce_steps=int(bounce), steps=int(done))
+                bounce_steps=int(bounce), backward_steps=int(backward), steps=int(done))
     if status == 0:
         return RunResult(time, values, metadata=meta, timing=dict(total=wall))
     component, cause = _STATUS[status]

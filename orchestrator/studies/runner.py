@@ -91,14 +91,16 @@ def _chapter5(task: RunTask):
 
     r = _chapter5_result(task)
     bounce = int(r.metadata.get("bounce_steps", 0))
-    row = dict(status=r.status, message=r.message, valid=r.ok and bounce == 0,
+    backward = int(r.metadata.get("backward_steps", 0))
+    row = dict(status=r.status, message=r.message, valid=r.ok and bounce == 0 and backward == 0,
                bounce_steps=bounce)
     kpis = _nan_kpis("chapter5")
     if r.ok:
         k = run_kpis(r, task.system.bitrock.bit.a, task.settings["t_start"])
         kpis.update(k.as_dict(), stick_fraction=stick_fraction(r, task.settings["t_start"]))
-    if bounce and r.ok:
-        row["message"] = (f"bit bounce in {bounce} steps (d < 0: outside the laws' validity)")
+    if (bounce or backward) and r.ok:
+        row["message"] = (f"bit bounce in {bounce} steps (d < 0), backward rotation in "
+                          f"{backward} steps (Omega_b < 0): outside the laws' validity")
     record = {"t": r.time, **{name: r.values[name] for name in DISTRIBUTED_SERIES}}
     return row, kpis, record, "t"
 

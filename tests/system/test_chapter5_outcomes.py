@@ -19,7 +19,7 @@ def nominal():
 def test_bm_shows_the_axial_stick_slip_limit_cycle(nominal):
     r = nominal["BM"]["result"]
     assert r.ok, r.message
-    assert r.metadata["bounce_steps"] == 0
+    assert r.metadata["bounce_steps"] == 0 and r.metadata["backward_steps"] == 0
     assert stick_fraction(r) > 0.3
 
 
@@ -32,7 +32,8 @@ def test_ast_outcomes_at_the_nominal_point(nominal, capsys):
               f"{bm.contact_ratio:.3f} -> {ast.contact_ratio:.3f} "
               f"({ast.contact_ratio / bm.contact_ratio - 1:+.1%}, thesis about -25%); "
               f"TOI ratio {bm.toi_ratio:.3f} -> {ast.toi_ratio:.3f}")
-    assert nominal["AST"]["result"].metadata["bounce_steps"] == 0
+    meta = nominal["AST"]["result"].metadata
+    assert meta["bounce_steps"] == 0 and meta["backward_steps"] == 0
     assert ast.rop > bm.rop
     assert ast.efficiency > bm.efficiency
     assert ast.contact_ratio < bm.contact_ratio
