@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.master import init_numba_in_host
 from orchestrator.results import RunResult
 from orchestrator.system import System, load_system
 
@@ -55,6 +56,7 @@ def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING") -
         raise ValueError(f"{system.source}: libcosimpy runs start at t = 0, "
                          f"start_time = {system.start_time!r}")
 
+    init_numba_in_host()
     log_output_level(CosimLogLevel[log_level])
     execution = CosimExecution.from_step_size(h_ns)
     observer = CosimObserver.create_last_value()

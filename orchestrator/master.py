@@ -29,10 +29,17 @@ only freed; the others are terminated and freed.
 
 ``result.timing`` splits the loop's time per component into doStep, get and set
 calls (seconds), so the FMI overhead can be compared with the stepping itself.
+
+Python FMUs run in the host's interpreter.  When numba's JIT is first set up inside
+a pythonfmu call, the process heap gets corrupted: about one run in twenty then
+aborts at exit (glibc "corrupted double-linked list"), with fmpy's simulate_fmu as
+with this master.  With one small function compiled by the host before the FMUs are
+loaded, none of 150 runs of this master aborted.  :func:`init_numba_in_host` does
+that; the masters here call it, and any other Python host of these FMUs should.
 """
 from __future__ import annotations
 
-import ctypes
+import functools
 import shutil
 import time as _time
 from pathlib import Path
@@ -43,6 +50,16 @@ from orchestrator.results import RunResult, write_results
 from orchestrator.system import System, load_system
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+@functools.cache
+def init_numba_in_host() -> None:
+    """Compile (once per process) a small numba function in the host, outside any FMU
+    call, so that numba's JIT is set up there.  Setting up only the CPU target context
+    is not enough (2 aborts in 100 runs)."""
+    import numba
+
+    numba.njit(lambda x: x[0] + 1.0)(np.zeros(1))
 
 
 class CosimError(RuntimeError):
@@ -86,16 +103,18 @@ class _Instance:
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
         from fmpy.fmi1 import calloc, free
-        from fmpy.logging import addLoggerProxy
 
+        # The message is a printf format.  fmpy's formatting proxy (fmpy.logging) keeps
+        # one logger for the whole process, which would send every instance's messages
+        # to the last one registered, so it is not used: pythonfmu passes no arguments,
+        # its messages only need '%%' turned back into '%'.
         def logger(env, instance, status, category, message):
-            self.log.append((status, message.decode("utf-8", "replace")))
+            self.log.append((status, message.decode("utf-8", "replace").replace("%%", "%")))
 
         callbacks = fmi2CallbackFunctions()
         callbacks.logger = fmi2CallbackLoggerTYPE(logger)
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(callbacks))
         self._callbacks = callbacks   # keep the C callbacks alive as long as the instance
         try:
             self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
@@ -178,6 +197,7 @@ def simulate(system: System | str | Path, progress: bool = False) -> RunResult:
 
     if not isinstance(system, System):
         system = load_system(system)
+    init_numba_in_host()
     h, t0, n = system.macro_step, system.start_time, system.n_steps
     unzip_dirs: dict[Path, str] = {}
     instances: dict[str, _Instance] = {}

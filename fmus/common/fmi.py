@@ -177,20 +177,25 @@ class SteppedSlave(Fmi2Slave):
         self._inputs = {v.name: v.start for v in self.variables if v.causality == "input"}
         self._outputs = {v.name: v.start for v in self.variables if v.causality == "output"}
         self._stepper = None
+        self._fixed = [False]   # parameters frozen (set in exitInitializationMode)
         for v in self.variables:
             self.register_variable(self._fmi_variable(v))
 
     def _fmi_variable(self, v: Var):
+        # The accessors capture the value stores, never ``self``: no reference cycles, so
+        # the instance is freed as soon as pythonfmu lets go of it (fmi2FreeInstance,
+        # fmi2Reset), not left to the garbage collector.  Collected only at interpreter
+        # shutdown, an instance whose stepper ran numba code crashed the process.
         store = {"parameter": self._params, "input": self._inputs, "output": self._outputs}[v.causality]
-        name, cast = v.name, type(v.start)
+        name, cast, fixed, instance = v.name, type(v.start), self._fixed, self.instance_name
 
         def getter():
             return store[name]
 
         if v.causality == "parameter":
             def setter(value):
-                if self._stepper is not None:
-                    raise ComponentError(f"{self.instance_name}: parameter {name} is fixed; "
+                if fixed[0]:
+                    raise ComponentError(f"{instance}: parameter {name} is fixed; "
                                          f"set it before exitInitializationMode")
                 store[name] = cast(value)
         elif v.causality == "input":
@@ -229,12 +234,12 @@ class SteppedSlave(Fmi2Slave):
     def exit_initialization_mode(self):
         where = "exitInitializationMode"
         try:
+            self._fixed[0] = True
             self._stepper = self.make_stepper(dict(self._params))
             cause = self._read_outputs()
         except Exception as exc:
             cause = f"{type(exc).__name__}: {exc}"
         if cause is not None:
-            self._stepper = None
             raise ComponentError(_fmi_text(self._fail(where, cause, Fmi2Status.error)))
 
     def do_step(self, current_time: float, step_size: float) -> bool:

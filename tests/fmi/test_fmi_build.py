@@ -16,6 +16,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from orchestrator.build import BuildError, build_all, build_fmu, unit_exponents
+from orchestrator.master import init_numba_in_host
 from toy_mass import mass_substeps
 
 REPO = Path(__file__).resolve().parents[2]
@@ -125,6 +126,7 @@ class _Mass:
 
 
 def test_two_instances_in_one_process_and_reset(toy_fmus):
+    init_numba_in_host()
     unzip = extract(str(toy_fmus["toy_mass"]))
     a, b = _Mass(toy_fmus["toy_mass"], unzip, "a"), _Mass(toy_fmus["toy_mass"], unzip, "b")
     pa, pb = dict(m=1.0, c=0.1, x0=0.2, v0=0.0), dict(m=3.0, c=0.9, x0=-0.1, v0=0.5)
@@ -147,6 +149,8 @@ sys.meta_path[:] = [f for f in sys.meta_path
                     if not getattr(f, "__module__", "").startswith("__editable__")]
 sys.path[:] = [p for p in sys.path if not p.startswith(REPO)]
 assert importlib.util.find_spec("fmus") is None and importlib.util.find_spec("orchestrator") is None
+import numba, numpy
+numba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))   # JIT set up by the host (orchestrator.master)
 from fmpy import simulate_fmu
 res = simulate_fmu(sys.argv[1], stop_time=1.0, output_interval=0.1, output=["x", "v"],
                    start_values={"m": 1.5, "F": 0.4, "n_sub": 3})
