@@ -43,9 +43,9 @@ generated entry module ``<class>_fmu.py`` (the file named in slavemodule.txt):
 - after that re-execution it calls Py_DECREF on the borrowed module dictionary
   (PyModule_GetDict), one reference per instantiation; the entry module takes one
   reference (Py_IncRef) each time it runs, so the count stays balanced.  Unbalanced,
-  the second instance in a process crashes; balanced through a list of references
-  instead, the garbage collector sees more internal references than the count and
-  corrupts the heap (seen as "corrupted double-linked list" at exit).
+  the second instance in a process crashes.  (A list holding the extra references
+  would balance the count too, but then the garbage collector finds more internal
+  references than the count says.)
 
 Module names are unique per slave class: Python FMUs loaded into one process share
 ``sys.modules``, and the three real slaves are all ``slave.py``.

@@ -46,7 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.results import RunResult, write_results
+from orchestrator.results import RunResult
 from orchestrator.system import System, load_system
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -70,10 +70,10 @@ class _Group:
     """One typed get or set: value references, a C value array, and slots in the master's
     value vector (all preallocated, so a macro step allocates nothing)."""
 
-    def __init__(self, fmi_type: str, vrs: list[int], slots: list[int]):
+    def __init__(self, call, fmi_type: str, vrs: list[int], slots: list[int]):
         from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
-        self.fmi_type = fmi_type
+        self.call = call   # the bound fmi2Get<type> / fmi2Set<type> of the instance
         self.n = len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
         ctype = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}[fmi_type]
@@ -89,7 +89,6 @@ class _Instance:
         from fmpy.fmi2 import FMU2Slave
 
         self.name = name
-        self.md = md
         self.variables = {v.name: v for v in md.modelVariables}
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
@@ -143,23 +142,25 @@ class _Instance:
             vrs, slots = by_type.setdefault(v.type, ([], []))
             vrs.append(v.valueReference)
             slots.append(slot)
-        groups = [_Group(t, vrs, slots) for t, (vrs, slots) in by_type.items()]
+        verb = "Get" if kind == "get" else "Set"
+        groups = [_Group(getattr(self.fmu, f"fmi2{verb}{t}"), t, vrs, slots)
+                  for t, (vrs, slots) in by_type.items()]
         (self.gets if kind == "get" else self.sets).extend(groups)
 
     def get(self, values: np.ndarray):
         t = _time.perf_counter()
-        fmu, c = self.fmu, self.fmu.component
+        c = self.fmu.component
         for g in self.gets:
-            getattr(fmu, f"fmi2Get{g.fmi_type}")(c, g.vrs, g.n, g.values)
+            g.call(c, g.vrs, g.n, g.values)
             values[g.slots] = g.view
         self.t_get += _time.perf_counter() - t
 
     def set(self, values: np.ndarray):
         t = _time.perf_counter()
-        fmu, c = self.fmu, self.fmu.component
+        c = self.fmu.component
         for g in self.sets:
             g.view[:] = values[g.slots]
-            getattr(fmu, f"fmi2Set{g.fmi_type}")(c, g.vrs, g.n, g.values)
+            g.call(c, g.vrs, g.n, g.values)
         self.t_set += _time.perf_counter() - t
 
     def do_step(self, t: float, h: float):
@@ -168,7 +169,8 @@ class _Instance:
         self.t_step += _time.perf_counter() - t0
 
     def messages(self, since: int) -> str:
-        """The log messages of status discard or worse from index ``since`` on."""
+        """The log messages of status discard or worse from index ``since`` on (a run stops
+        at the first failure, so in the stepping loop these are the failure's own)."""
         text = [m for s, m in self.log[since:] if s >= 2]
         return " | ".join(text) if text else "(no log message from the component)"
 
@@ -257,23 +259,32 @@ def simulate(system: System | str | Path, progress: bool = False) -> RunResult:
         with tqdm(total=n, unit="step", disable=not progress, desc=Path(system.source).name) as bar:
             for k in range(n):
                 t = t0 + k * h
-                try:
+                try:   # ``inst`` and ``what`` name the call in progress
                     if gauss_seidel:
                         for inst in ordered:
-                            call(inst, "fmi2SetReal/Integer/Boolean", inst.set, values)
-                            call(inst, f"fmi2DoStep from t = {t!r} s (macro step {k}, h = {h!r} s)",
-                                 inst.do_step, t, h)
-                            call(inst, "fmi2Get", inst.get, values)
+                            what = "set"
+                            inst.set(values)
+                            what = "step"
+                            inst.do_step(t, h)
+                            what = "get"
+                            inst.get(values)
                     else:
+                        what = "set"
                         for inst in ordered:
-                            call(inst, "fmi2SetReal/Integer/Boolean", inst.set, values)
+                            inst.set(values)
+                        what = "step"
                         for inst in ordered:
-                            call(inst, f"fmi2DoStep from t = {t!r} s (macro step {k}, h = {h!r} s)",
-                                 inst.do_step, t, h)
+                            inst.do_step(t, h)
+                        what = "get"
                         for inst in ordered:
-                            call(inst, "fmi2Get", inst.get, values)
-                except CosimError as exc:
-                    status, message, done = "failed", str(exc), k
+                            inst.get(values)
+                except FMICallException as exc:
+                    inst.state = {3: "error", 4: "fatal"}.get(exc.status, inst.state)
+                    call_name = {"set": "fmi2SetReal/Integer/Boolean", "get": "fmi2Get",
+                                 "step": f"fmi2DoStep from t = {t!r} s (macro step {k}, h = {h!r} s)"}
+                    status, done = "failed", k
+                    message = (f"component {inst.name!r} failed in {call_name[what]} with fmi2"
+                               f"{_STATUS[exc.status].capitalize()}: {inst.messages(0)}")
                     break
                 record[k + 1] = values[record_slots]
                 bar.update(1)
@@ -305,14 +316,3 @@ def format_timing(timing: dict) -> str:
         lines.append(f"{name:<12} {t['do_step']:11.4f} {t['get']:9.4f} {t['set']:9.4f} {share:9.1%}")
     lines.append(f"{'total':<12} {timing.get('total', 0.0):11.4f}")
     return "\n".join(lines)
-
-
-def run_to_files(system_path, out_dir, progress: bool = False) -> int:
-    """``drillcosim run SYSTEM``: simulate, write the record (also when the run failed),
-    print where it went and what failed; exit code 0 if the run completed, else 1."""
-    result = simulate(system_path, progress=progress)
-    paths = write_results(result, out_dir)
-    print(f"{result.status}: {len(result.time)} rows -> {paths['parquet'].parent}")
-    if not result.ok:
-        print(result.message)
-    return 0 if result.ok else 1

@@ -9,7 +9,7 @@ import pytest
 
 from fmi.toy_mass import mass_substeps as _mass_kernel
 from fmi.toys import build_toys
-from orchestrator.master import format_timing, run_to_files, simulate
+from orchestrator.master import format_timing, simulate
 from orchestrator.results import read_results, write_results
 from orchestrator.system import SystemFileError, load_system, parse_system
 
@@ -138,7 +138,7 @@ def test_failing_component_stops_the_run_and_keeps_the_record(toy_fmus, tmp_path
     np.testing.assert_array_equal(back.values["mass.x"], result.values["mass.x"])
 
 
-def test_run_to_files_writes_the_partial_record_of_a_failed_run(toy_fmus, tmp_path, capsys):
+def test_failed_run_from_a_system_file_writes_its_partial_record(toy_fmus, tmp_path):
     system = tmp_path / "system.toml"
     system.write_text(f"""
 stop_time = 1.0
@@ -152,8 +152,9 @@ fmu = "{toy_fmus['toy_spring'].as_posix()}"
 fmu = "{toy_fmus['toy_fail'].as_posix()}"
 parameters = {{ t_fail = 0.3 }}
 """)
-    assert run_to_files(system, tmp_path / "out", progress=True) == 1
-    assert "component 'fail' failed in fmi2DoStep from t = 0.30000000000000004 s" in capsys.readouterr().out
+    result = simulate(system, progress=True)
+    assert "component 'fail' failed in fmi2DoStep from t = 0.30000000000000004 s" in result.message
+    write_results(result, tmp_path / "out")
     back = read_results(tmp_path / "out")
     assert back.status == "failed" and len(back.time) == 4
     assert back.metadata["system"]["source"] == str(system)

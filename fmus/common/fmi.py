@@ -178,15 +178,25 @@ class SteppedSlave(Fmi2Slave):
         self._outputs = {v.name: v.start for v in self.variables if v.causality == "output"}
         self._stepper = None
         self._fixed = [False]   # parameters frozen (set in exitInitializationMode)
+        self._casts = {v.name: type(v.start) for v in self.variables if v.causality == "output"}
+        # value reference -> (store, name) / setter, per FMI type, for the get/set calls
+        self._getters = {t.__name__: {} for t in _FMI_TYPES.values()}
+        self._setters = {t.__name__: {} for t in _FMI_TYPES.values()}
         for v in self.variables:
-            self.register_variable(self._fmi_variable(v))
+            var = self._fmi_variable(v)
+            self.register_variable(var)
+            self._getters[v.fmi_type][var.value_reference] = (self._store(v), v.name)
+            if var.setter is not None:
+                self._setters[v.fmi_type][var.value_reference] = var.setter
+
+    def _store(self, v: Var) -> dict:
+        return {"parameter": self._params, "input": self._inputs, "output": self._outputs}[v.causality]
 
     def _fmi_variable(self, v: Var):
         # The accessors capture the value stores, never ``self``: no reference cycles, so
         # the instance is freed as soon as pythonfmu lets go of it (fmi2FreeInstance,
-        # fmi2Reset), not left to the garbage collector.  Collected only at interpreter
-        # shutdown, an instance whose stepper ran numba code crashed the process.
-        store = {"parameter": self._params, "input": self._inputs, "output": self._outputs}[v.causality]
+        # fmi2Reset), not left to the garbage collector.
+        store = self._store(v)
         name, cast, fixed, instance = v.name, type(v.start), self._fixed, self.instance_name
 
         def getter():
@@ -209,6 +219,48 @@ class SteppedSlave(Fmi2Slave):
             variability=getattr(Fmi2Variability, v.variability),
             description=description or None, getter=getter, setter=setter)
 
+    # pythonfmu's get_*/set_* look each variable up and call its accessor; these use the
+    # tables built in __init__ (same type checks, a few times faster per value).
+    def _get(self, fmi_type: str, vrs) -> list:
+        table = self._getters[fmi_type]
+        try:
+            return [store[name] for store, name in map(table.__getitem__, vrs)]
+        except KeyError as exc:
+            raise TypeError(f"{self.instance_name}: variable with valueReference={exc.args[0]} "
+                            f"is not of type {fmi_type}") from None
+
+    def _set(self, fmi_type: str, vrs, values) -> None:
+        table = self._setters[fmi_type]
+        for vr, value in zip(vrs, values):
+            if vr not in table:
+                raise TypeError(f"{self.instance_name}: variable with valueReference={vr} is "
+                                f"not a settable {fmi_type} (a parameter or an input)")
+            table[vr](value)
+
+    def get_real(self, vrs):
+        return self._get("Real", vrs)
+
+    def get_integer(self, vrs):
+        return self._get("Integer", vrs)
+
+    def get_boolean(self, vrs):
+        return self._get("Boolean", vrs)
+
+    def get_string(self, vrs):
+        return self._get("String", vrs)
+
+    def set_real(self, vrs, values):
+        self._set("Real", vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._set("Integer", vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._set("Boolean", vrs, values)
+
+    def set_string(self, vrs, values):
+        self._set("String", vrs, values)
+
     def make_stepper(self, params: dict[str, Any]) -> Stepper:
         """Build the stepper from the parameter values (called in exitInitializationMode)."""
         raise NotImplementedError(f"{type(self).__name__} must implement make_stepper")
@@ -227,8 +279,8 @@ class SteppedSlave(Fmi2Slave):
             value = values[name]
             if isinstance(value, float) and not math.isfinite(value):
                 return f"output {name} = {value!r} is not finite"
-        for name in self._outputs:
-            self._outputs[name] = values[name]
+        for name, cast in self._casts.items():
+            self._outputs[name] = cast(values[name])
         return None
 
     def exit_initialization_mode(self):

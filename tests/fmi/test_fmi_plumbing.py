@@ -128,3 +128,16 @@ def test_parameter_vars_flatten_nested_and_refuse_to_drop_fields():
     assert pvars["bit.a"].unit == "m" and "n_theta" in pvars
     built = build_params(BitRockParams, {"bit.a": 0.1, "n_theta": 50})
     assert built.bit.a == 0.1 and built.n_theta == 50 and built.layers == BitRockParams().layers
+
+
+def test_get_and_set_check_the_type_and_settability():
+    slave = ToyMass(instance_name="m")
+    with pytest.raises(TypeError, match="valueReference=4 is not of type Real"):
+        slave.get_real([vr(slave, "n_sub")])
+    with pytest.raises(TypeError, match="valueReference=6 is not a settable Real"):
+        slave.set_real([vr(slave, "x")], [1.0])
+    with pytest.raises(TypeError, match="valueReference=0 is not a settable Integer"):
+        slave.set_integer([vr(slave, "m")], [1])
+    slave.set_real([vr(slave, "m"), vr(slave, "F")], [3, 0.5])   # an int given for a Real
+    assert slave.get_real([vr(slave, "F"), vr(slave, "m")]) == [0.5, 3.0]
+    assert type(slave.get_real([vr(slave, "m")])[0]) is float
