@@ -161,6 +161,10 @@ class ComponentError(RuntimeError):
     """A component failed; the message names component, FMI call, time and cause."""
 
 
+def _step_text(t: float, dt: float) -> str:
+    return f"doStep from t = {t!r} s over dt = {dt!r} s"
+
+
 def _fmi_text(message: str) -> str:
     """pythonfmu passes log messages to the FMI logger as a printf format: escape '%'."""
     return message.replace("%", "%%")
@@ -295,15 +299,15 @@ class SteppedSlave(Fmi2Slave):
             raise ComponentError(_fmi_text(self._fail(where, cause, Fmi2Status.error)))
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        where = f"doStep from t = {current_time!r} s over dt = {step_size!r} s"
         try:
             ok, cause = self._stepper.step(current_time, step_size, self._inputs)
             if ok:
                 cause = self._read_outputs()
         except Exception as exc:
-            message = self._fail(where, f"{type(exc).__name__}: {exc}", Fmi2Status.error)
+            message = self._fail(_step_text(current_time, step_size),
+                                 f"{type(exc).__name__}: {exc}", Fmi2Status.error)
             raise ComponentError(_fmi_text(message)) from exc
-        if cause is not None:
-            self._fail(where, cause, Fmi2Status.discard)
-            return False
-        return True
+        if cause is None:
+            return True
+        self._fail(_step_text(current_time, step_size), cause, Fmi2Status.discard)
+        return False
