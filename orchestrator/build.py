@@ -105,11 +105,15 @@ def unit_exponents(unit: str) -> tuple[int, ...]:
     return tuple(total)
 
 
-def _slave_class(script: Path) -> type[SteppedSlave]:
-    """Import the slave script under a private name and return its one slave class."""
-    spec = importlib.util.spec_from_file_location(f"_drillcosim_build_{script.stem}", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+def _slave_class(script: Path, dotted: str | None) -> type[SteppedSlave]:
+    """The one slave class of the script: imported by its dotted name if it lies in a
+    carried package (numba caches are keyed by module), else under a private name."""
+    if dotted:
+        module = importlib.import_module(dotted)
+    else:
+        spec = importlib.util.spec_from_file_location(f"_drillcosim_build_{script.stem}", script)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
     classes = [c for c in vars(module).values() if isinstance(c, type)
                and issubclass(c, SteppedSlave) and c is not SteppedSlave
                and c.__module__ == module.__name__]
@@ -193,9 +197,11 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     script = Path(slave_script).resolve()
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
-    cls = _slave_class(script)
-    ident = cls.__name__
     project_files = [Path(p).resolve() for p in project_files]
+    carried = [p for p in project_files if p.is_dir() and script.is_relative_to(p)]
+    dotted = ".".join(script.relative_to(carried[0].parent).with_suffix("").parts) if carried else None
+    cls = _slave_class(script, dotted)
+    ident = cls.__name__
     with tempfile.TemporaryDirectory(prefix="drillcosim_build_") as tmp:
         stage = Path(tmp)
         staged = []
@@ -207,9 +213,8 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
                 target.parent.mkdir(parents=True, exist_ok=True)
                 shutil.copy2(item, target)
             staged.append(target)
-        carried = [p for p in project_files if p.is_dir() and script.is_relative_to(p)]
-        if carried:
-            module = ".".join(script.relative_to(carried[0].parent).with_suffix("").parts)
+        if dotted:
+            module = dotted
         else:
             module = f"{ident.lower()}_model"
             staged.append(stage / f"{module}.py")   # beside the entry module, importable at build time
@@ -219,8 +224,8 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
         try:
             fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged))
         finally:
-            for name in (entry.stem, module):
-                sys.modules.pop(name, None)
+            for name in [entry.stem] + ([] if dotted else [module]):
+                sys.modules.pop(name, None)   # a rebuild in this process must not see stale code
             while str(stage) in sys.path:
                 sys.path.remove(str(stage))
     _rewrite_model_description(fmu, cls.variables)
