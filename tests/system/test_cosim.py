@@ -76,6 +76,8 @@ sys.meta_path[:] = [f for f in sys.meta_path
                     if not getattr(f, "__module__", "").startswith("__editable__")]
 sys.path[:] = [p for p in sys.path if not p.startswith(REPO)]
 assert importlib.util.find_spec("fmus") is None
+import numba, numpy   # set numba's JIT up in the host first (see orchestrator.master)
+numba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))
 from fmpy import simulate_fmu
 res = simulate_fmu(sys.argv[1], stop_time=0.05, output_interval=0.001, output=["W_L", "T_L"],
                    start_values=json.loads(sys.argv[2]))
