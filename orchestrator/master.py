@@ -66,6 +66,41 @@ class CosimError(RuntimeError):
     """The system could not be set up or initialized; the message names the component."""
 
 
+def check_interface(name: str, fmu, md, unzip_dir: str) -> None:
+    """Refuse a project FMU built from another version of its slave than the host imports.
+
+    Python FMUs share the host's ``sys.modules``: when the host can import the project's
+    ``fmus`` package (as this master does), an FMU's entry module ``from fmus.x.slave
+    import Cls`` gets the host's class, not the copy in the FMU's resources.  If the FMU's
+    modelDescription was generated from a different variable list, value references would
+    point at other variables; the build's variables are compared with the class's here.
+    """
+    import importlib
+    import importlib.util
+    import re
+
+    entry = Path(unzip_dir, "resources", "slavemodule.txt")
+    if not entry.is_file():
+        return
+    source = Path(unzip_dir, "resources", entry.read_text().strip() + ".py")
+    found = re.search(r"^from (\S+) import (\w+)$", source.read_text() if source.is_file() else "",
+                      re.MULTILINE)
+    if not found or importlib.util.find_spec(found.group(1).split(".")[0]) is None:
+        return
+    cls = getattr(importlib.import_module(found.group(1)), found.group(2), None)
+    if cls is None or not hasattr(cls, "variables"):
+        return
+    ours = [(v.name, v.fmi_type, v.causality) for v in cls.variables]
+    theirs = [(v.name, v.type, v.causality) for v in
+              sorted(md.modelVariables, key=lambda v: v.valueReference)]
+    if ours != theirs:
+        diff = next(f"{a} != {b}" for a, b in zip(ours + [None] * len(theirs),
+                                                   theirs + [None] * len(ours)) if a != b)
+        raise CosimError(f"component {name!r}: {fmu} was built from another version of "
+                         f"{found.group(1)} than this process imports (first difference: "
+                         f"{diff}); rebuild it with `drillcosim fmus build`")
+
+
 class _Group:
     """One typed get or set: value references, a C value array, and slots in the master's
     value vector (all preallocated, so a macro step allocates nothing)."""
@@ -208,8 +243,9 @@ def simulate(system: System | str | Path, progress: bool = False) -> RunResult:
         for comp in system.components:
             if comp.fmu not in unzip_dirs:
                 unzip_dirs[comp.fmu] = extract(str(comp.fmu))
-            instances[comp.name] = _Instance(comp.name, read_model_description(str(comp.fmu)),
-                                             unzip_dirs[comp.fmu])
+            md = read_model_description(str(comp.fmu))
+            check_interface(comp.name, comp.fmu, md, unzip_dirs[comp.fmu])
+            instances[comp.name] = _Instance(comp.name, md, unzip_dirs[comp.fmu])
 
         # Slots of the master's value vector: every connected or recorded output.
         slot: dict[tuple[str, str], int] = {}

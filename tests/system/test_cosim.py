@@ -229,3 +229,24 @@ def test_wave_coupling(drill_fmus):
     peak = {c: np.max(np.abs(r.values["bha.V_b"])) for c, r in runs.items()}
     assert peak["force"] > 1.0           # m/s: the explicit force exchange has blown up
     assert peak["wave"] < 0.2            # m/s: the limit cycle peaks at ~0.06 m/s
+
+
+def test_stale_fmu_is_refused_with_a_clear_message(drill_fmus, tmp_path):
+    """An FMU whose modelDescription was generated from another variable list than the
+    slave class this process imports (e.g. built before an update) is refused up front."""
+    import zipfile
+    src = drill_fmus / "BitRock.fmu"
+    stale = tmp_path / "BitRock.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(stale, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "modelDescription.xml":   # two variables swap places
+                data = data.replace(b'name="W_c"', b'name="TMP"').replace(
+                    b'name="T_c"', b'name="W_c"').replace(b'name="TMP"', b'name="T_c"')
+            zout.writestr(item, data)
+    data = system_description(chapter5(model="BM"), drill_fmus, 0.01)
+    data["components"]["bitrock"]["fmu"] = str(stale)
+    from orchestrator.master import CosimError
+    with pytest.raises(CosimError, match=r"component 'bitrock': .* was built from another "
+                                         r"version of fmus.bitrock.slave .* rebuild"):
+        cosimulate(parse_system(data))
