@@ -24,7 +24,8 @@ from orchestrator.studies.spec import StudySpec, parse_spec
 
 
 def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+    # hidden, and not ending in .parquet: a leftover of a killed write never counts as a run
+    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}.part")
     write(tmp)
     os.replace(tmp, path)
 
