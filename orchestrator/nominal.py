@@ -1,8 +1,6 @@
 """Run BM and AST at one chapter-5 operating point and compute their KPIs (Sec. 5.4)."""
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from orchestrator.distributed import initial_model, simulate
@@ -42,13 +40,3 @@ def compare_models(t_end: float = T_END, dt_out: float = 0.001, **point) -> dict
         out[model] = dict(system=system, result=result,
                           kpis=run_kpis(result, system.bitrock.bit.a) if result.ok else None)
     return out
-
-
-def kpi_table(runs: dict) -> list[dict]:
-    """Rows (KPI, BM, AST, AST/BM) for reports."""
-    rows = []
-    bm, ast = runs["BM"]["kpis"], runs["AST"]["kpis"]
-    for f in dataclasses.fields(KPIs):
-        b, a = getattr(bm, f.name), getattr(ast, f.name)
-        rows.append(dict(kpi=f.name, BM=b, AST=a, ratio=a / b if b else float("nan")))
-    return rows

@@ -188,10 +188,3 @@ class BitRockStepper:
         a = self.consts.a
         mse = 2.0 * T_b / (a * a * self.d) if self.d > 0.0 else 0.0
         return W_b, T_b, mse
-
-    def state_arrays(self) -> tuple:
-        """The arrays a monolithic loop steps in place (the cut surface)."""
-        return (self.cut.upsilon,) if self.cut is not None else ()
-
-
-
