@@ -32,10 +32,12 @@ CONNECTIONS = (
     ("bha.W_f", "bitrock.W_f"), ("bha.T_f", "bitrock.T_f"),
 )
 
+# Recorded by default: the Real signals of the KPIs and plots (the Integer diagnostics
+# bha.prox_iter and bitrock.layer cost one more FMI call per component and step; ask for
+# them with ``outputs``).
 OUTPUTS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.Phi_b",
-           "bha.W_f", "bha.T_f", "bha.prox_iter", "bitrock.d", "bitrock.W_c", "bitrock.T_c",
-           "bitrock.W_f_max", "bitrock.f_ratio", "bitrock.layer", "pipe.W_L", "pipe.T_L",
-           "pipe.T_0", "pipe.V_0")
+           "bha.W_f", "bha.T_f", "bitrock.d", "bitrock.W_c", "bitrock.T_c",
+           "bitrock.W_f_max", "bitrock.f_ratio", "pipe.W_L", "pipe.T_L", "pipe.T_0", "pipe.V_0")
 
 
 def parameter_values(obj, prefix: str = "") -> dict:

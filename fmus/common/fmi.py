@@ -277,14 +277,18 @@ class SteppedSlave(Fmi2Slave):
     def _read_outputs(self) -> str | None:
         """Copy the stepper's outputs; return a failure cause, or None if all is well."""
         values = self._stepper.outputs()
-        for name in self._outputs:
-            if name not in values:
-                return f"stepper gives no output {name!r}"
-            value = values[name]
-            if isinstance(value, float) and not math.isfinite(value):
-                return f"output {name} = {value!r} is not finite"
-        for name, cast in self._casts.items():
-            self._outputs[name] = cast(values[name])
+        try:
+            new = {name: cast(values[name]) for name, cast in self._casts.items()}
+        except KeyError as missing:
+            return f"stepper gives no output {missing.args[0]!r}"
+        # one sum is finite when every value is; only then look for the culprit (a sum can
+        # also overflow with finite terms)
+        if not math.isfinite(sum(v for v in new.values() if isinstance(v, float))):
+            bad = next((n for n, v in new.items() if isinstance(v, float)
+                        and not math.isfinite(v)), None)
+            if bad is not None:
+                return f"output {bad} = {new[bad]!r} is not finite"
+        self._outputs.update(new)
         return None
 
     def exit_initialization_mode(self):

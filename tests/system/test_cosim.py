@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from orchestrator.distributed import initial_model, simulate
+from orchestrator.distributed import COLUMNS, initial_model, simulate
 from orchestrator.drillstring import FMU_FILES, system_description
 from orchestrator.libcosim_run import simulate_libcosim
 from orchestrator.master import simulate as cosimulate
@@ -32,7 +32,7 @@ def test_fmus_pass_fmpy_validate(drill_fmus):
 @pytest.mark.parametrize("model", ["BM", "AST"])
 def test_cosimulation_equals_monolithic_at_macro_step_dt(drill_fmus, model):
     s = chapter5(model=model)
-    ours = cosimulate(parse_system(system_description(s, drill_fmus, 1.0)))
+    ours = cosimulate(parse_system(system_description(s, drill_fmus, 1.0, outputs=COLUMNS)))
     ref = simulate(initial_model(s), 1.0)
     assert ours.ok and ref.ok, ours.message
     np.testing.assert_array_equal(ours.time, ref.time)
