@@ -39,7 +39,9 @@ THESIS = {
 }
 
 
-def run_demo(out: Path, t_end: float = T_END, progress: bool = True) -> dict:
+def run_demo(out: Path, t_end: float = T_END, t_start: float = T_START,
+             progress: bool = True) -> dict:
+    """Run the demo into ``out`` (module doc); KPIs over [t_start, t_end]."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     print("chapter 3: E-S diagrams ...")
@@ -59,22 +61,22 @@ def run_demo(out: Path, t_end: float = T_END, progress: bool = True) -> dict:
         if not result.ok:
             raise SystemExit(f"{model}: {result.message} (record kept in {out / model})")
         mono = simulate_monolithic(initial_model(system), t_end)
-        dev = max(float(np.max(np.abs(result.values[k] - v))) for k, v in mono.values.items())
+        dev = max(float(np.max(np.abs(result.values[k] - mono.values[k]))) for k in result.values)
         print(f"{model}: largest deviation co-simulation vs monolithic: {dev:g}")
         runs[model] = result
-        kpis[model] = run_kpis(result, system.bitrock.bit.a)
-        print(f"{model}: axial stick fraction {stick_fraction(result):.2f}, bit-bounce steps "
+        kpis[model] = run_kpis(result, system.bitrock.bit.a, t_start)
+        print(f"{model}: axial stick fraction {stick_fraction(result, t_start):.2f}, bit-bounce steps "
               f"{int(mono.metadata['bounce_steps'])}")
     for name, note in THESIS.items():
         b, a = getattr(kpis["BM"], name), getattr(kpis["AST"], name)
         rows.append((name, b, a, a / b if b else float("nan"), note))
-    _write_table(rows, out)
-    plot_runs({f"{m} model": r for m, r in runs.items()}, out / "plots", T_START, t_span=10.0)
+    _write_table(rows, out, t_start, t_end)
+    plot_runs({f"{m} model": r for m, r in runs.items()}, out / "plots", t_start, t_span=10.0)
     print((out / "kpis.md").read_text())
     return dict(runs=runs, kpis=kpis)
 
 
-def _write_table(rows, out: Path) -> None:
+def _write_table(rows, out: Path, t_start: float, t_end: float) -> None:
     with open(out / "kpis.csv", "w") as f:
         f.write("kpi,BM,AST,AST/BM,thesis\n")
         for name, b, a, r, note in rows:
@@ -82,5 +84,5 @@ def _write_table(rows, out: Path) -> None:
     lines = ["| KPI | BM | AST | AST/BM | thesis |", "|---|---|---|---|---|"]
     lines += [f"| {name} | {b:.4g} | {a:.4g} | {r:.3f} | {note} |" for name, b, a, r, note in rows]
     (out / "kpis.md").write_text(
-        f"KPIs over t in [{T_START:g}, {T_END:g}] s at the nominal point (SI units; rop in m/s, "
+        f"KPIs over t in [{t_start:g}, {t_end:g}] s at the nominal point (SI units; rop in m/s, "
         f"doc in m, mse in Pa)\n\n" + "\n".join(lines) + "\n")
