@@ -111,3 +111,33 @@ def test_rerun_of_a_complete_study_runs_nothing(spec, tmp_path):
         store.write_run({"key": task.key, "index": task.index, "point": "{}", "valid": True})
     counts = run_study(spec, tmp_path, scheduler="tcp://127.0.0.1:1", progress=False)
     assert counts == dict(total=24, done_before=24, ran=0, failed=0, wall_s=0.0)
+
+
+COSIM_TOML = """
+name = "cosim"
+family = "chapter5"
+solver = "{solver}"
+kpis = ["rop", "efficiency", "contact_ratio"]
+[run]
+t_end = 3.0
+t_start = 1.0
+[grid.product]
+model = ["BM", "AST"]
+"""
+
+
+def test_cosim_solver_gives_the_monolithic_results(tmp_path):
+    """Workers running the FMU co-simulation (solver = "cosim", FMUs built into the store)
+    store the same KPIs as the monolithic solver: the schemes coincide at macro step = dt."""
+    tables = {}
+    for solver in ("monolithic", "cosim"):
+        spec = parse_spec(__import__("tomllib").loads(COSIM_TOML.format(solver=solver)))
+        store = tmp_path / solver
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                          dashboard_address=":0") as cluster, Client(cluster) as client:
+            counts = run_study(spec, store, client=client, progress=False)
+        assert counts["ran"] == 2
+        tables[solver] = Store(store).read_runs().sort_values("index").reset_index(drop=True)
+    for kpi in ("rop", "efficiency", "contact_ratio"):
+        assert tables["cosim"][kpi].tolist() == tables["monolithic"][kpi].tolist(), kpi
+    assert tables["cosim"]["valid"].all()
