@@ -76,14 +76,21 @@ def _chapter5_result(task: RunTask):
     if task.solver == "monolithic":
         from orchestrator.distributed import initial_model, simulate
         return simulate(initial_model(task.system), s["t_end"], s["dt_out"])
-    from orchestrator.drillstring import system_description
+    from orchestrator.drillstring import OUTPUTS, system_description
     from orchestrator.master import simulate
     from orchestrator.system import parse_system
 
     if task.fmu_dir is None:
         raise ParameterError("solver = 'cosim' needs the FMU folder (run_study builds it)")
-    desc = system_description(task.system, task.fmu_dir, s["t_end"])
-    return simulate(parse_system(desc))
+    desc = system_description(task.system, task.fmu_dir, s["t_end"],
+                              outputs=OUTPUTS + ("bitrock.bounce_steps",))
+    r = simulate(parse_system(desc))
+    # the counts the monolithic solver reports: steps in bit bounce (the bit-rock FMU's
+    # counter) and steps ending with the bit turning backwards (recorded every macro step)
+    bounce = r.values.pop("bitrock.bounce_steps")
+    r.metadata.update(bounce_steps=int(bounce[-1]) if bounce.size else 0,
+                      backward_steps=int(np.sum(r.values["bha.Omega_b"][1:] < 0.0)))
+    return r
 
 
 def _chapter5(task: RunTask):

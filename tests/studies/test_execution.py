@@ -141,3 +141,20 @@ def test_cosim_solver_gives_the_monolithic_results(tmp_path):
     for kpi in ("rop", "efficiency", "contact_ratio"):
         assert tables["cosim"][kpi].tolist() == tables["monolithic"][kpi].tolist(), kpi
     assert tables["cosim"]["valid"].all()
+
+
+def test_cosim_runs_report_bounce_and_backward_counts_as_the_monolithic_solver():
+    """The validity flags of a co-simulated run come from the same counts."""
+    import tempfile
+    from orchestrator.build import build_all
+    from orchestrator.studies.runner import _chapter5_result
+    spec = parse_spec(__import__("tomllib").loads(
+        COSIM_TOML.format(solver="cosim").replace('model = ["BM", "AST"]', 'model = ["BM"]\nrock = [60e6]')))
+    fmus = tempfile.mkdtemp()
+    build_all(fmus)
+    (task,) = spec.tasks(fmus)
+    mono = _chapter5_result(task.__class__(**{**task.__dict__, "solver": "monolithic"}))
+    cosim = _chapter5_result(task)
+    assert mono.metadata["bounce_steps"] > 0     # soft rock at the nominal point bounces
+    for key in ("bounce_steps", "backward_steps"):
+        assert cosim.metadata[key] == mono.metadata[key], key
