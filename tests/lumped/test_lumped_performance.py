@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from orchestrator.lumped import nominal_state, simulate
+from orchestrator.dimensionless import table_b_1
 from orchestrator.lumped_kpis import (cycle_kpis, first_harmonic, interbedded_kpis,
                                       thesis_comparison, two_layer_mean)
 from orchestrator.presets import chapter2, chapter4
@@ -75,6 +76,13 @@ def test_two_layer_mean_is_the_traversal_average():
     assert f == pytest.approx((f_u * t_u + f_l * t_l) / (t_u + t_l), rel=1e-15)
 
 
+def t_star():
+    """Chapter 4 simulates and plots in the dimensionless time tau = t / t* (Table B.1,
+    t* = 0.45 s), so its "2 Hz" and "4 Hz" (Sec. 4.3.2.1) are cycles per unit tau: a
+    frequency in Hz times t*, compared to the thesis's printed (whole) digit."""
+    return table_b_1(chapter4("BM"))["t_star"]
+
+
 def chapter4_run(model, H_over_b, t_end=160.0):
     s = chapter4(model, H_over_b=H_over_b)
     # settle 30 s in the first (soft) layer before the layers begin (Sec. 4.3.1)
@@ -88,10 +96,11 @@ def test_chapter4_bm_interbedded_performance():
     assert thin.ok and thick.ok
     k1, k2 = interbedded_kpis(thin), interbedded_kpis(thick)
     soft, hard = k1["per_type"]["rop"][::-1] if k1["types"][0][0] > k1["types"][1][0] else k1["per_type"]["rop"]
-    f1 = first_harmonic(thin.record["t"], thin.record["V_b"], 60.0)
+    f1 = first_harmonic(thin.record["t"], thin.record["V_b"], 60.0) * t_star()
     print(f"\nBM H=b: ROP {k1['rop']:.4e} (soft {soft:.4e}, hard {hard:.4e}), eta {k1['eta']:.3f}, "
-          f"MSE {k1['E'] / 1e6:.0f} MPa, first axial harmonic {f1:.2f} Hz (thesis 2 Hz); "
+          f"MSE {k1['E'] / 1e6:.0f} MPa, first axial harmonic {f1:.2f} per unit tau (thesis 2); "
           f"H=2b: ROP {k2['rop']:.4e}, eta {k2['eta']:.3f}")
+    assert round(f1) == 2
     assert min(soft, hard) < k1["rop"] < max(soft, hard)
     assert k1["rop"] > k2["rop"] and k1["eta"] > k2["eta"]
     assert 0.0 < k1["Tf_ratio"] < 1.0 and k1["Wc_ratio"] + k1["Wf_ratio"] == pytest.approx(1.0)
@@ -107,8 +116,9 @@ def test_chapter4_ast_raises_rop_and_efficiency_until_it_turns_backwards():
     s = chapter4("AST")
     r = simulate(s, 160.0, U_b_start=-30.0 * nominal_state(s).V_0, backward="no_cut")
     ast = interbedded_kpis(r)
-    f1 = first_harmonic(r.record["t"], r.record["V_b"], 30.0)
+    f1 = first_harmonic(r.record["t"], r.record["V_b"], 30.0) * t_star()
     print(f"\nAST H=b ({ast['n_layers']} layers before: {r.message[:40]}): ROP {ast['rop']:.4e} "
           f"= {ast['rop'] / bm['rop']:.2f} x BM, eta {ast['eta']:.3f} = {ast['eta'] / bm['eta']:.2f} x BM "
-          f"(thesis ~2 x), first axial harmonic {f1:.2f} Hz (thesis 4 Hz)")
+          f"(thesis ~2 x), first axial harmonic {f1:.2f} per unit tau (thesis 4)")
     assert ast["rop"] > bm["rop"] and ast["eta"] > bm["eta"]
+    assert round(f1) == 4
