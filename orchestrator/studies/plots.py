@@ -177,7 +177,7 @@ def _by_rpm(df, kpi_fn, ylabel, out, stem, title, rock):
             y, ok = kpi_fn(d), d["valid"].to_numpy(bool)
             x = d["H_0"].to_numpy(float) / kN
             a.plot(x[ok], y[ok], "o", color=c, label=model)
-            a.plot(x[~ok], y[~ok], "o", mfc="none", color=c, label=f"{model}: bit bounce")
+            a.plot(x[~ok], y[~ok], "o", mfc="none", color=c, label=f"{model}: bounce / backward (invalid)")
         a.set_title(f"{rpm:g} rpm", fontsize=9)
         a.set_xlabel("$H_0$ [kN]")
         a.grid(alpha=0.3)
@@ -219,7 +219,7 @@ def _ch5_operating(df, out):
     ax[0].legend(fontsize=7)
     ax[1].set_xlabel("$H_0$ [kN]")
     paths.append(_save(fig, out, "fig5_11_gains", "Fig. 5.11: AST/BM gains, 120 MPa "
-                                                  "(hollow: bit bounce in either run)"))
+                                                  "(hollow: bit bounce or backward rotation in either run)"))
     for rock, stem in ((hard, "fig5_14a_toi_hard"), (soft, "fig5_14b_toi_soft")):
         paths.append(_by_rpm(df, lambda d: _y(d, "toi_ratio"), LABELS["toi_ratio"], out, stem,
                              f"Fig. 5.14: TOI amplitude-to-mean, eps = sigma = {rock / MPa:g} MPa",
@@ -244,7 +244,7 @@ def _ch5_tuning(df, out):
     _surface(ax, _sel(df, L=1000.0, rock=60 * MPa), "bha.beta_deg", "bha.K_b", "efficiency",
              r"$\beta$ [deg]", r"$K_b$ [kN/m]", yscale=1e-3)
     paths = [_save(fig, out, "fig5_17_tuning_L1000_60MPa",
-                   "Fig. 5.17: AST efficiency, L = 1000 m, 60 MPa (x: bit bounce)")]
+                   "Fig. 5.17: AST efficiency, L = 1000 m, 60 MPa (x: bit bounce or backward rotation)")]
     fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     for valid_only, m, label in ((True, "o", "best valid run"), (False, "x", "best of all runs")):
         best = optimal_designs(df, valid_only)
@@ -289,7 +289,7 @@ def _ch5_robustness(df, out):
             a.set_ylabel(ylabel)
             a.grid(alpha=0.3)
         ax[0].legend(fontsize=7)
-        ax[1].set_xlabel("L [m] / eps = sigma [MPa]  (hollow: bit bounce)")
+        ax[1].set_xlabel("L [m] / eps = sigma [MPa]  (hollow: bit bounce or backward rotation)")
         paths.append(_save(fig, out, f"fig{fig_no}_{col}_{int(rpm)}rpm",
                            f"Fig. {fig_no.replace('_', '.')}: standard vs tuned AST"))
     return paths

@@ -160,7 +160,7 @@ def _ch5_operating(df):
                      _verdict(m > 0 and _share(want(r).to_numpy()) >= 0.9)))
     soft = _sel(df, rock=60 * MPa)
     n_b = int((soft["bounce_steps"] > 0).sum())
-    rows.append(("60 MPa (soft rock): runs with bit bounce (d < 0)", "not reported",
+    rows.append(("60 MPa (soft rock): runs with bit bounce (d < 0) or backward rotation", "not reported",
                  f"{n_b}/{len(soft)} runs: outside the laws' validity, flagged", "n/a"))
     r, n, m = _pairs(soft, ["rpm", "H_0"], "toi_ratio")
     rows.append(("60 MPa, 30 rpm: BM has the lower TOI ratio (Fig. 5.15)", "BM lower at 30 rpm",
@@ -175,7 +175,7 @@ def _ch5_tuning(df):
     best = optimal_designs(df, valid_only=True)
     every = optimal_designs(df, valid_only=False)
     n_valid = int(df["valid"].sum())
-    rows.append(("tuning runs without bit bounce", "not reported", f"{n_valid}/{len(df)}", "n/a"))
+    rows.append(("tuning runs without bit bounce or backward rotation", "not reported", f"{n_valid}/{len(df)}", "n/a"))
     d = every[(np.isclose(every.L, 1000.0)) & np.isclose(every.rock, 60 * MPa)]
     if len(d):
         rows.append(("Fig. 5.17 (L = 1000 m, 60 MPa): optimal design over all runs",
@@ -206,7 +206,7 @@ def _ch5_robustness(df):
     b = df[df["tag.design"] == "BM"].set_index(keys)
     valid = (s["valid"] & t["valid"] & b["valid"]).astype(bool)
     rows.append(("cases where BM, standard and tuned runs are all valid", "all cases shown",
-                 f"{int(valid.sum())}/{len(valid)} (bit bounce elsewhere)", "n/a"))
+                 f"{int(valid.sum())}/{len(valid)} (bit bounce or backward rotation elsewhere)", "n/a"))
     for kpi, thesis, sign in (("efficiency", "tuned >= standard > BM (Figs. 5.19-5.20)", 1),
                               ("doc", "tuned >= standard > BM (Figs. 5.21-5.22)", 1),
                               ("contact_ratio", "tuned <= standard < BM (Figs. 5.23-5.24)", -1),
