@@ -2,7 +2,8 @@
 
 :func:`plot_store` draws the figures of the built-in study the store holds (the thesis's
 figure numbers in the file names) or, for any other study, each KPI against the first
-grid axis.  Runs that are not ``valid`` (stopped, failed, or with bit bounce in
+grid axis.  Runs that are not ``valid`` (stopped, failed, or with bit bounce or backward
+rotation in
 chapter 5, outside the laws' validity) are drawn as hollow markers and listed in the
 legend as such, never dropped silently.
 """
