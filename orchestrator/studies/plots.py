@@ -2,10 +2,9 @@
 
 :func:`plot_store` draws the figures of the built-in study the store holds (the thesis's
 figure numbers in the file names) or, for any other study, each KPI against the first
-grid axis.  Runs that are not ``valid`` (stopped, failed, or with bit bounce or backward
-rotation in
-chapter 5, outside the laws' validity) are drawn as hollow markers and listed in the
-legend as such, never dropped silently.
+grid axis.  Runs that are not ``valid`` (stopped, failed, or in chapter 5 with bit
+bounce or backward rotation, outside the laws' validity) are drawn as hollow markers and
+listed in the legend as such, never dropped silently.
 """
 from __future__ import annotations
 
