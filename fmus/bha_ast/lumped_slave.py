@@ -16,6 +16,7 @@ import numpy as np
 
 from fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
 from fmus.bha_ast.params import BHAParams
+from fmus.bha_ast.slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
 from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
                                   lumped_matrices)
 from fmus.bha_ast.stabilizer_params import StabilizerParams
@@ -121,22 +122,8 @@ class BhaLumped(SteppedSlave):
         Var.parameter("lambda_T_t_init", 0.0, "N", "initial stabilizer force, tangential"),
         Var.parameter("lambda_T_ba_init", 0.0, "N", "AST: initial lower stabilizer force, axial"),
         Var.parameter("lambda_T_bt_init", 0.0, "N", "AST: initial lower stabilizer force, tangential"),
-        Var.input("W_L", 0.0, "N", "axial force of the pipe on the BHA"),
-        Var.input("T_L", 0.0, "N m", "torque of the pipe on the BHA"),
-        Var.input("W_c", 0.0, "N", "cutting force"),
-        Var.input("T_c", 0.0, "N m", "cutting torque"),
-        Var.input("W_f_max", 0.0, "N", "largest wear-flat contact force"),
-        Var.input("f_ratio", 0.0, "m", "wear-flat friction ratio"),
-        Var.output("V_L", 0.0, "m/s", "axial velocity at the pipe interface"),
-        Var.output("Omega_L", 0.0, "rad/s", "angular velocity at the pipe interface"),
-        Var.output("V_b", 0.0, "m/s", "axial bit velocity"),
-        Var.output("Omega_b", 0.0, "rad/s", "angular bit velocity"),
-        Var.output("U_b", 0.0, "m", "axial bit position"),
-        Var.output("Phi_b", 0.0, "rad", "bit angle"),
-        Var.output("U_L", 0.0, "m", "axial position at the pipe interface"),
-        Var.output("Phi_L", 0.0, "rad", "angle at the pipe interface"),
-        Var.output("W_f", 0.0, "N", "wear-flat contact force -lambda_a"),
-        Var.output("T_f", 0.0, "N m", "wear-flat friction torque -lambda_t"),
+        *CONTRACT_INPUTS,
+        *CONTRACT_OUTPUTS,
         _lambda_T("lambda_T_a", "(upper stabilizer, axial)", "N"),
         _lambda_T("lambda_T_t", "(upper stabilizer, tangential)", "N"),
         _lambda_T("lambda_T_ba", "(AST: lower stabilizer, axial)", "N"),

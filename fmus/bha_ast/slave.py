@@ -33,6 +33,28 @@ from fmus.common.validation import check_choice, check_range
 _INPUTS = ("W_L", "T_L", "W_c", "T_c", "W_f_max", "f_ratio")
 COUPLINGS = ("force", "wave")
 
+# The BHA side of the architecture's signal contract, shared by every BHA variant.
+CONTRACT_INPUTS = (
+    Var.input("W_L", 0.0, "N", "axial force of the pipe on the BHA"),
+    Var.input("T_L", 0.0, "N m", "torque of the pipe on the BHA"),
+    Var.input("W_c", 0.0, "N", "cutting force"),
+    Var.input("T_c", 0.0, "N m", "cutting torque"),
+    Var.input("W_f_max", 0.0, "N", "largest wear-flat contact force"),
+    Var.input("f_ratio", 0.0, "m", "wear-flat friction ratio"),
+)
+CONTRACT_OUTPUTS = (
+    Var.output("V_L", 0.0, "m/s", "axial velocity at the pipe interface (5.42a / 5.45a)"),
+    Var.output("Omega_L", 0.0, "rad/s", "angular velocity at the pipe interface (5.46)"),
+    Var.output("V_b", 0.0, "m/s", "axial bit velocity"),
+    Var.output("Omega_b", 0.0, "rad/s", "angular bit velocity"),
+    Var.output("U_b", 0.0, "m", "axial bit position"),
+    Var.output("Phi_b", 0.0, "rad", "bit angle"),
+    Var.output("U_L", 0.0, "m", "axial position at the pipe interface"),
+    Var.output("Phi_L", 0.0, "rad", "angle at the pipe interface"),
+    Var.output("W_f", 0.0, "N", "wear-flat contact force -lambda_a (5.8a)"),
+    Var.output("T_f", 0.0, "N m", "wear-flat friction torque -lambda_t (5.8b)"),
+)
+
 
 class BHAComponent:
     """Stepper adapter over :class:`fmus.bha_ast.stepper.BHAStepper`."""
@@ -86,24 +108,10 @@ class BhaAst(SteppedSlave):
                       "wave (incoming Riemann invariants, see the FMU documentation)"),
         Var.parameter("Z_a", 0.0, "N s/m", "pipe axial impedance A E / c_a (wave coupling)"),
         Var.parameter("Z_t", 0.0, "N m s/rad", "pipe torsional impedance J G / c_t (wave coupling)"),
-        Var.input("W_L", 0.0, "N", "axial force of the pipe on the BHA"),
-        Var.input("T_L", 0.0, "N m", "torque of the pipe on the BHA"),
-        Var.input("W_c", 0.0, "N", "cutting force"),
-        Var.input("T_c", 0.0, "N m", "cutting torque"),
-        Var.input("W_f_max", 0.0, "N", "largest wear-flat contact force"),
-        Var.input("f_ratio", 0.0, "m", "wear-flat friction ratio"),
+        *CONTRACT_INPUTS,
         Var.input("alpha_a_L", 0.0, "m/s", "incoming axial Riemann invariant at x = L (wave coupling)"),
         Var.input("alpha_t_L", 0.0, "rad/s", "incoming torsional invariant at x = L (wave coupling)"),
-        Var.output("V_L", 0.0, "m/s", "axial velocity at the pipe interface (5.42a / 5.45a)"),
-        Var.output("Omega_L", 0.0, "rad/s", "angular velocity at the pipe interface (5.46)"),
-        Var.output("V_b", 0.0, "m/s", "axial bit velocity"),
-        Var.output("Omega_b", 0.0, "rad/s", "angular bit velocity"),
-        Var.output("U_b", 0.0, "m", "axial bit position"),
-        Var.output("Phi_b", 0.0, "rad", "bit angle"),
-        Var.output("U_L", 0.0, "m", "axial position at the pipe interface"),
-        Var.output("Phi_L", 0.0, "rad", "angle at the pipe interface"),
-        Var.output("W_f", 0.0, "N", "wear-flat contact force -lambda_a (5.8a)"),
-        Var.output("T_f", 0.0, "N m", "wear-flat friction torque -lambda_t (5.8b)"),
+        *CONTRACT_OUTPUTS,
         Var.output("prox_iter", 0, "", "prox iterations of the last internal step"),
     )
 
