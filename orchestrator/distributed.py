@@ -34,7 +34,8 @@ from fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
 from fmus.bha_ast.stepper import BHAStepper
 from fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
 from fmus.bitrock.transport import transport_step
-from fmus.common.validation import ParameterError, check_range
+from fmus.common.substeps import whole_steps
+from fmus.common.validation import ParameterError
 from fmus.drillpipe.kernels import pipe_step
 from fmus.drillpipe.stepper import PipeStepper
 from orchestrator.presets import SystemParams
@@ -159,16 +160,6 @@ def _run(n_steps, every, dt, H_0, Omega_0,
             _record(out, (k + 1) // every, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max,
                     f_ratio, layer, W_L, T_L, T_0, V_0)
     return 0, n_steps, bounce, backward
-
-
-def whole_steps(name: str, duration: float, dt: float) -> int:
-    """duration / dt as an integer, or a ParameterError if it is not a whole number of steps."""
-    check_range(name, duration, 0.0, lo_open=True)
-    n = round(duration / dt)
-    if abs(n * dt - duration) > 1e-9 * max(duration, dt):
-        raise ParameterError(f"{name} = {duration!r} s is not a whole number of steps "
-                             f"dt = {dt!r} s; allowed values k * dt")
-    return n
 
 
 def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None) -> RunResult:

@@ -55,6 +55,7 @@ from fmus.bitrock.formation import Formation, formation_law
 from fmus.bitrock.laws import bit_constants
 from fmus.bitrock.profile import profile_for
 from fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, contact_rules, in_bounce
+from fmus.common.substeps import whole_steps
 from fmus.common.validation import ParameterError, check_choice, check_range
 from fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
 from orchestrator.dimensionless import table_2_1, table_b_1
@@ -386,7 +387,6 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
         raise ParameterError(f"BitRockParams.doc_model = {s.bitrock.doc_model!r}: the lumped "
                              f"models use the state-dependent delay; choose 'delay'")
     dt = check_range("dt", dt, 0.0, lo_open=True)
-    t_end = check_range("t_end", t_end, 0.0, lo_open=True)
     stride = int(check_range("record_every", record_every, 1))
     check_range("U_b_start", U_b_start)
     check_choice("backward", backward, BACKWARD_MODES)
@@ -415,7 +415,7 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     blade = 2.0 * math.pi / bit.n
     delay_init(0.0, 0.0, U_b_start, s.rig.Omega_0, nom.V_0, blade, *ring, idx, dout)
 
-    n_steps = int(round(t_end / dt))
+    n_steps = whole_steps("t_end", t_end, dt)
     n_rec = n_steps // stride
     rec = np.full((n_rec + 1, len(CHANNELS)), np.nan)
     rec[0, :] = 0.0

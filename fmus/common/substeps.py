@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import copy
 
+from fmus.common.validation import ParameterError, check_range
+
 
 def substep_count(component: str, t: float, macro: float, internal: float) -> tuple[int, str]:
     """(m, "") with macro = m * internal, or (0, message) if the macro step is not a whole
@@ -22,3 +24,13 @@ def warm_up(component, dt: float, inputs: dict) -> None:
     doing it here keeps compilation out of the stepping loop (and its timing).
     """
     copy.deepcopy(component).step(0.0, dt, inputs)
+
+
+def whole_steps(name: str, duration: float, dt: float) -> int:
+    """duration / dt as an integer, or a ParameterError if it is not a whole number of steps."""
+    check_range(name, duration, 0.0, lo_open=True)
+    n = round(duration / dt)
+    if abs(n * dt - duration) > 1e-9 * max(duration, dt):
+        raise ParameterError(f"{name} = {duration!r} s is not a whole number of steps "
+                             f"dt = {dt!r} s; allowed values k * dt")
+    return n
