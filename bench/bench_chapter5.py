@@ -14,12 +14,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.build import build_all
-from orchestrator.distributed import initial_model, simulate
-from orchestrator.drillstring import system_description
-from orchestrator.master import format_timing, simulate as cosimulate
-from orchestrator.presets import chapter5
-from orchestrator.system import parse_system
+from drillcosim.cosim.build import build_all
+from drillcosim.solvers.chapter5 import initial_model, simulate
+from drillcosim.systems.chapter5 import system_description
+from drillcosim.cosim.master import format_timing, simulate as cosimulate
+from drillcosim.presets import chapter5
+from drillcosim.cosim.system import parse_system
 
 
 def monolithic_ratio(model: str, t_end: float = 100.0) -> float:

@@ -5,8 +5,8 @@ after a warm-up run that compiles the kernels.  Target: ratio >= 2000.
 """
 import time
 
-from orchestrator.lumped import DT, nominal_state, simulate
-from orchestrator.presets import chapter2, chapter4
+from drillcosim.solvers.lumped import DT, nominal_state, simulate
+from drillcosim.presets import chapter2, chapter4
 
 T_SIM = 100.0
 

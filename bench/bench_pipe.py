@@ -17,11 +17,11 @@ import time
 import numba
 import numpy as np
 
-from fmus.bitrock.transport import n_theta_courant_one, steady_depth_of_cut, steady_profile, \
+from drillcosim.fmus.bitrock.transport import n_theta_courant_one, steady_depth_of_cut, steady_profile, \
     transport_step
-from fmus.drillpipe import kernels
-from fmus.drillpipe.params import DrillPipeParams, RigInputs
-from fmus.drillpipe.stepper import PipeStepper
+from drillcosim.fmus.drillpipe import kernels
+from drillcosim.fmus.drillpipe.params import DrillPipeParams, RigInputs
+from drillcosim.fmus.drillpipe.stepper import PipeStepper
 
 BATCHES = 7
 V_0 = 0.01  # chosen: a bit speed of order 1 cm/s; the cost does not depend on it [m/s]

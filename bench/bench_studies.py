@@ -10,9 +10,9 @@ import time
 
 from dask.distributed import Client, LocalCluster
 
-from orchestrator.studies.builtin import builtin_spec
-from orchestrator.studies.runner import execute, run_study
-from orchestrator.studies.store import Store
+from drillcosim.studies.builtin import builtin_spec
+from drillcosim.studies.runner import execute, run_study
+from drillcosim.studies.store import Store
 
 
 def timed(spec, n_workers: int) -> tuple[float, Store]:

@@ -17,8 +17,8 @@ import dataclasses as dc
 
 import numpy as np
 
-from orchestrator.distributed import initial_model, simulate
-from orchestrator.presets import chapter5
+from drillcosim.solvers.chapter5 import initial_model, simulate
+from drillcosim.presets import chapter5
 
 T_END, WINDOW = 80.0, 40.0
 

@@ -10,9 +10,9 @@ Run: python3 bench/chapter4_ast_study.py   (a few seconds)
 """
 from __future__ import annotations
 
-from orchestrator.lumped import nominal_state, simulate
-from orchestrator.lumped_kpis import interbedded_kpis
-from orchestrator.presets import chapter4
+from drillcosim.solvers.lumped import nominal_state, simulate
+from drillcosim.analysis.lumped_kpis import interbedded_kpis
+from drillcosim.presets import chapter4
 
 T_END = 1200.0   # s (chosen: at H = 10 b a BM layer takes ~190 s; several layer pairs)
 SETTLE = 30.0    # s drilled in the first (soft) layer before the layers begin (Sec. 4.3.1)

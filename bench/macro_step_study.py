@@ -11,12 +11,12 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from orchestrator.build import build_all
-from orchestrator.drillstring import system_description
-from orchestrator.master import simulate as cosimulate
-from orchestrator.nominal import T_END, T_START, run_kpis
-from orchestrator.presets import chapter5
-from orchestrator.system import parse_system
+from drillcosim.cosim.build import build_all
+from drillcosim.systems.chapter5 import system_description
+from drillcosim.cosim.master import simulate as cosimulate
+from drillcosim.analysis.operating_point import T_END, T_START, run_kpis
+from drillcosim.presets import chapter5
+from drillcosim.cosim.system import parse_system
 
 MACRO_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
 KPIS = ("rop", "efficiency", "contact_ratio", "toi_ratio")

@@ -8,12 +8,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from fmus.bha_ast.params import BHAParams
-from fmus.bha_ast.stabilizer_params import StabilizerParams
-from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
-from fmus.bitrock.transport import n_theta_courant_one
-from fmus.drillpipe.lumped_params import LumpedPipeParams
-from fmus.drillpipe.params import DrillPipeParams, RigInputs
+from drillcosim.fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.bha_ast.stabilizer_params import StabilizerParams
+from drillcosim.fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from drillcosim.fmus.bitrock.transport import n_theta_courant_one
+from drillcosim.fmus.drillpipe.lumped_params import LumpedPipeParams
+from drillcosim.fmus.drillpipe.params import DrillPipeParams, RigInputs
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 

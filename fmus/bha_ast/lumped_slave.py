@@ -1,6 +1,6 @@
 """FMU slave of the lumped BHA of chapters 2 and 4, BM (2.2-2.3) or AST (2.4-2.5), with the
 stabilizer/borehole spatial Coulomb friction (2.18-2.26) solved with the wear-flat laws
-in the same implicit step (:mod:`fmus.bha_ast.spatial`).
+in the same implicit step (:mod:`drillcosim.fmus.bha_ast.spatial`).
 
 Parameters: the BHA (as the chapter-5 BHA FMU), the stabilizer (Theta, Delta, mu_w, R,
 B_F, M_BHA; Theta = 0 switches the spatial friction off), W_bs (AST: the submerged
@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
-from fmus.bha_ast.params import BHAParams
-from fmus.bha_ast.slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
-from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
+from .kernels import ast_omega_L, ast_phi_L
+from .params import BHAParams
+from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
+from .spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
                                   lumped_matrices)
-from fmus.bha_ast.stabilizer_params import StabilizerParams
-from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import Substeps, warm_up
+from .stabilizer_params import StabilizerParams
+from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.substeps import Substeps, warm_up
 
 _BHA = BHAParams()
 _W_BS = StabilizerParams().B_F * _BHA.M_b * _BHA.g

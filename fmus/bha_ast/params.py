@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmus.common.validation import Validated, param
+from ..common.validation import Validated, param
 
 MODELS = ("BM", "AST")
 

@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmus.bha_ast.params import BHAParams
-from fmus.bha_ast.stepper import BHAStepError, BHAStepper
-from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import Substeps, warm_up
-from fmus.common.validation import check_choice, check_range
+from .params import BHAParams
+from .stepper import BHAStepError, BHAStepper
+from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.substeps import Substeps, warm_up
+from ..common.validation import check_choice, check_range
 
 COUPLINGS = ("force", "wave")
 
@@ -58,7 +58,7 @@ CONTRACT_OUTPUTS = (
 
 
 class BHAComponent:
-    """Stepper adapter over :class:`fmus.bha_ast.stepper.BHAStepper`."""
+    """Stepper adapter over :class:`drillcosim.fmus.bha_ast.stepper.BHAStepper`."""
 
     inputs = tuple(v.name for v in CONTRACT_INPUTS) + ("alpha_a_L", "alpha_t_L")
     outputs = tuple(v.name for v in CONTRACT_OUTPUTS) + ("prox_iter",)

@@ -20,7 +20,7 @@ v = u^B + dt M^-1 H(q^M, u^B), u^E = v + dt M^-1 Wc lam, q^E = q^M + u^E dt/2, w
 solves all inclusions (2.14, 2.15, 2.25) at u^E together: gamma^E = Wc^T v + G lam with the
 constant Delassus matrix G = dt Wc^T M^-1 Wc.  :func:`contact_solve` does block
 Gauss-Seidel over the contacts: the wear-flat block by
-:func:`fmus.bha_ast.kernels.wearflat_prox` and each disc block exactly by
+:func:`drillcosim.fmus.bha_ast.kernels.wearflat_prox` and each disc block exactly by
 :func:`disc_contact`, until no multiplier changes by more than tol times the size of its set.
 The disc on the bit (lam[2:4] in BM, lam[4:6] in AST) acts on the wear-flat's own velocities;
 in the regimes where the sweeps between the two converge slowly, the pair is solved together
@@ -39,7 +39,7 @@ import math
 import numpy as np
 from numba import njit
 
-from fmus.bha_ast.kernels import ast_forces, ast_inverse_mass, wearflat_prox, wearflat_regime
+from .kernels import ast_forces, ast_inverse_mass, wearflat_prox, wearflat_regime
 
 # The helpers of the step kernels below are inlined into them (inline="always"): a numba
 # call with array arguments costs ~0.1 us, as much as a contact sweep; this and the
@@ -204,7 +204,7 @@ def _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
 
 @njit(cache=True, inline="always")
 def _slow_pair_regime(lam, W_f_max, f_ratio, bit_disc_slides):
-    """The wear-flat regime (:func:`fmus.bha_ast.kernels.wearflat_regime`) if it is one in
+    """The wear-flat regime (:func:`drillcosim.fmus.bha_ast.kernels.wearflat_regime`) if it is one in
     which Gauss-Seidel between the wear-flat and the bit's disc converges slowly, else -1.
 
     The bit's disc acts on [V_b, R Omega_b], the wear-flat's own velocities (2.3, 2.5).
@@ -437,7 +437,7 @@ def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
     q = [U_b, Phi_b], u = [V_b, Omega_b], Minv = diag(1/M, 1/I), Wc from
     :func:`bm_contact_directions`, G from :func:`delassus`.  W_L, T_L: force and torque of
     the lumped pipe at (t^M, q^M, u^B) (W_s - H_0 - D V_b and C_p (Omega_0 t - Phi_b),
-    :mod:`fmus.drillpipe.lumped`); H = [W_L - W_c, T_L - T_c - D_phi Omega_b] (2.3).
+    :mod:`drillcosim.fmus.drillpipe.lumped`); H = [W_L - W_c, T_L - T_c - D_phi Omega_b] (2.3).
     H (2) and gam (4) are work space.  Returns (sweeps, converged).
     """
     h = 0.5 * dt
@@ -459,10 +459,10 @@ def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_
     """One Moreau-midpoint step of the lumped AST model, eqs. (2.4)-(2.5) / (4.32)-(4.38).
 
     q = [U, U_b, Phi_b], u = [V, V_b, Omega_b]; Minv from
-    :func:`fmus.bha_ast.kernels.ast_inverse_mass` (the mass matrix of 2.5 / 4.38a), Wc from
+    :func:`drillcosim.fmus.bha_ast.kernels.ast_inverse_mass` (the mass matrix of 2.5 / 4.38a), Wc from
     :func:`ast_contact_directions`.  W_L = W_as - H_0 - D V and T_L = C_p (Omega_0 t - Phi)
     act on the upper section (Phi = Y of 2.5, from the spline), W_bs on the lower one:
-    H from :func:`fmus.bha_ast.kernels.ast_forces` with W_a = 0 (the weight is in W_L).
+    H from :func:`drillcosim.fmus.bha_ast.kernels.ast_forces` with W_a = 0 (the weight is in W_L).
     H (3) and gam (6) are work space.  Returns (sweeps, converged).
     """
     h = 0.5 * dt
@@ -482,7 +482,7 @@ def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_
 def disc_radii(model: str, stabilizer, g: float) -> tuple[float, float]:
     """(rho_1, rho_2) of the discs (2.18, 2.22-2.23), F = mu_w F_N with F_N from (2.19):
     BM (F, 0); AST (Delta F above the tool, (1 - Delta) F below).  ``stabilizer`` is a
-    :class:`fmus.bha_ast.stabilizer_params.StabilizerParams`."""
+    :class:`drillcosim.fmus.bha_ast.stabilizer_params.StabilizerParams`."""
     st = stabilizer
     F = st.mu_w * normal_force(st.B_F, st.M_BHA, g, st.Theta)
     if model == "BM":

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmus.common.validation import Validated, param
+from ..common.validation import Validated, param
 
 # Table B.3: heavy pipe and BHA below the AST, rho pi (r_hpo^2 - r_hpi^2) (L_hp + L_b).
 _M_BHA = 8000.0 * math.pi * (0.083 ** 2 - 0.038 ** 2) * (113.1 + 40.9)

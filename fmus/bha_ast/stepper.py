@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
-from fmus.bha_ast import kernels
-from fmus.bha_ast.params import BHAParams
+from . import kernels
+from .params import BHAParams
 
 
 class BHAStepError(RuntimeError):
@@ -17,7 +17,7 @@ class BHAStepper:
     """Lumped BHA, BM (5.18) or AST (5.22-5.24) as chosen by ``params.model``.
 
     ``step(dt, W_L, T_L, W_c, T_c, W_f_max, f_ratio)`` advances one Moreau-midpoint step
-    with the inputs held over it (signs and meaning as in :mod:`fmus.bha_ast.kernels`).
+    with the inputs held over it (signs and meaning as in :mod:`drillcosim.fmus.bha_ast.kernels`).
     The initial state is given in physical variables; for BM U_L = U_b, V_L = V_b (5.19),
     for AST Phi_L and Omega_L follow from the spline constraint (5.24), (5.46).  W_f, T_f
     start the first prox iteration (e.g. the steady state's W_f0, T_f0).  Time is

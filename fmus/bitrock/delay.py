@@ -38,7 +38,7 @@ import math
 import numba
 import numpy as np
 
-from fmus.common.validation import check_range
+from ..common.validation import check_range
 
 
 @numba.njit(cache=True)

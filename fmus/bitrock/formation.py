@@ -30,10 +30,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from fmus.bitrock.laws import bit_constants, transition_law
-from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
-from fmus.bitrock.profile import Profile, engaged_fractions, profile_for
-from fmus.common.validation import ParameterError, Validated, check_range, param
+from .laws import bit_constants, transition_law
+from .params import BitParams, BitRockParams, RockLayer
+from .profile import Profile, engaged_fractions, profile_for
+from ..common.validation import ParameterError, Validated, check_range, param
 
 
 class FormationArrays(NamedTuple):
@@ -155,10 +155,10 @@ def formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
     """Interface law at bit position U_b and depth of cut d in a layered formation.
 
     Arguments: U_b, d, the :class:`FormationArrays`, the bit height b, the
-    :class:`~fmus.bitrock.laws.BitConstants` (a, n, l_n, zeta*, xi) and the
-    :class:`~fmus.bitrock.profile.ProfileTable`.
+    :class:`~drillcosim.fmus.bitrock.laws.BitConstants` (a, n, l_n, zeta*, xi) and the
+    :class:`~drillcosim.fmus.bitrock.profile.ProfileTable`.
 
-    :func:`layer_state` (4.8) then :func:`~fmus.bitrock.laws.transition_law` (4.9-4.20).
+    :func:`layer_state` (4.8) then :func:`~drillcosim.fmus.bitrock.laws.transition_law` (4.9-4.20).
     Returns (W_c, T_c, W_f_max, beta, k*, Z_b).
 
     This chain is inlined into its callers (``inline="always"``): a numba call with

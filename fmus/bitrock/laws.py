@@ -32,8 +32,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from fmus.bitrock.params import BitParams, RockLayer
-from fmus.bitrock.profile import Profile, profile_for, check_profile_height
+from .params import BitParams, RockLayer
+from .profile import Profile, profile_for, check_profile_height
 
 
 @njit(cache=True)

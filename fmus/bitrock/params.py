@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmus.common.validation import ParameterError, Validated, param
+from ..common.validation import ParameterError, Validated, param
 
 PROFILES = ("parabolic", "linear", "flat")
 
@@ -15,7 +15,7 @@ class BitParams(Validated):
 
     ``profile``: "parabolic" f = a_z r^2, "linear" f = a_z r (a_z = b/a, Sec. 3.5.2.1),
     or "flat" (b = 0, f = 0: theta_zeta = xi = 1, the profile-free laws 2.6/2.12 of
-    chapter 2).  A user profile is built with :mod:`fmus.bitrock.profile`.
+    chapter 2).  A user profile is built with :mod:`drillcosim.fmus.bitrock.profile`.
     """
 
     n: int = param(6, "-", "Table B.2", lo=1)
@@ -45,7 +45,7 @@ class RockLayer(Validated):
     epsilon: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=0.0, lo_open=True)
     sigma: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=0.0, lo_open=True)
     mu: float = param(1.0, "-", "calibrated for chapter 5 (not printed): see "
-                      "fmus.drillpipe.params and bench/calibrate_chapter5.py", lo=0.0)
+                      "drillcosim.fmus.drillpipe.params and bench/calibrate_chapter5.py", lo=0.0)
     thickness: float = param(math.inf, "m", "chosen: unbounded (homogeneous rock)", lo=0.0,
                              lo_open=True, allow_inf=True)
 

@@ -24,7 +24,7 @@ from numba import njit
 from scipy.integrate import quad_vec
 from scipy.interpolate import PchipInterpolator
 
-from fmus.common.validation import ParameterError, check_range
+from ..common.validation import ParameterError, check_range
 
 # Relative accuracy of the adaptive quadrature: well below the 1e-10 agreement the
 # tests ask of it, well above round-off so that quad_vec terminates.

@@ -10,7 +10,7 @@ Rock: homogeneous (epsilon, sigma, mu), or layered with ``layers`` a JSON list o
 may omit its thickness: unbounded).  The initial state is steady drilling at V_ss,
 Omega_ss (C.5) with the bit at depth U_ss.  A macro step is a whole number of internal
 steps dt; inside it the velocities are held and the positions extrapolated with them.
-Delay model: ``backward`` chooses what backward rotation does (fmus.bitrock.stepper):
+Delay model: ``backward`` chooses what backward rotation does (drillcosim.fmus.bitrock.stepper):
 "stop" refuses the step (fmi2Discard), "no_cut" cuts nothing behind the cut front.
 """
 from __future__ import annotations
@@ -20,12 +20,12 @@ import math
 
 import numpy as np
 
-from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
-from fmus.bitrock.delay import DelayHistoryTooShort
-from fmus.bitrock.stepper import BR_BACKWARD, BitRockStepper
-from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import Substeps, warm_up
-from fmus.common.validation import ParameterError
+from .params import BitParams, BitRockParams, RockLayer
+from .delay import DelayHistoryTooShort
+from .stepper import BR_BACKWARD, BitRockStepper
+from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.substeps import Substeps, warm_up
+from ..common.validation import ParameterError
 
 _ROCK = RockLayer()
 
@@ -45,7 +45,7 @@ def rock_layers(params: dict) -> tuple:
 
 
 class BitRockComponent:
-    """Stepper adapter over :class:`fmus.bitrock.stepper.BitRockStepper`."""
+    """Stepper adapter over :class:`drillcosim.fmus.bitrock.stepper.BitRockStepper`."""
 
     inputs = ("V_b", "Omega_b", "U_b", "Phi_b", "W_f", "T_f")
     outputs = ("W_c", "T_c", "W_f_max", "f_ratio", "d", "W_b", "T_b", "MSE", "layer", "Z_b",

@@ -16,7 +16,7 @@ W_c = T_c = W_f_max = 0.  This is the law of a lost contact, not a clamp of the 
 the cut surface keeps its negative d_n, and the steps spent in bounce are counted.
 
 Delay model (chapters 2 and 4), as Algorithm B.1 and the monolithic lumped solver
-(:mod:`orchestrator.lumped`) run it: the bit's state is sampled at the midpoint of the
+(:mod:`drillcosim.solvers.lumped`) run it: the bit's state is sampled at the midpoint of the
 step, t^M = t + dt/2, U_b^M = U_b + V_b dt/2, Phi_b^M = Phi_b + Omega_b dt/2 (B.36), and
 the law is evaluated at U_b^M.  Backward rotation (the bit more than LAG_TOL behind its
 cut front, :func:`behind_cut_front`), which the laws 2.6 / 4.9 exclude, is handled by one
@@ -30,13 +30,13 @@ import math
 import numpy as np
 from numba import njit
 
-from fmus.bitrock.delay import DelayHistory, delay_step
-from fmus.bitrock.formation import Formation, formation_law
-from fmus.bitrock.laws import bit_constants
-from fmus.bitrock.params import BitRockParams
-from fmus.bitrock.profile import profile_for
-from fmus.bitrock.transport import CutSurface, depth_of_cut_per_blade, transport_step
-from fmus.common.validation import check_choice
+from .delay import DelayHistory, delay_step
+from .formation import Formation, formation_law
+from .laws import bit_constants
+from .params import BitRockParams
+from .profile import profile_for
+from .transport import CutSurface, depth_of_cut_per_blade, transport_step
+from ..common.validation import check_choice
 
 
 LAG_TOL = 1e-6
@@ -60,7 +60,7 @@ def in_bounce(d):
 @njit(cache=True, inline="always")
 def behind_cut_front(lag):
     """The bit turns backwards: it is more than LAG_TOL behind the furthest angle reached
-    (the lag of :func:`fmus.bitrock.delay.delay_step`; excluded by the laws 2.6 / 4.9)."""
+    (the lag of :func:`drillcosim.fmus.bitrock.delay.delay_step`; excluded by the laws 2.6 / 4.9)."""
     return lag > LAG_TOL
 
 
@@ -81,7 +81,7 @@ def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
                   thx_tab):
     """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b and total depth of cut d.
 
-    :func:`~fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts;
+    :func:`~drillcosim.fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts;
     zero cutting force and wear-flat bound in bit bounce (:func:`contact_rules`).
     """
     W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
@@ -95,7 +95,7 @@ def delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, x
               thz_tab, thx_tab):
     """:func:`interface_law` under the delay model (2.7-2.8): with ``no_cut`` the blades cut
     nothing while the bit is behind its cut front (W_c = T_c = 0, the wear-flat law kept).
-    Inlined into its callers (see :func:`~fmus.bitrock.formation.formation_law`)."""
+    Inlined into its callers (see :func:`~drillcosim.fmus.bitrock.formation.formation_law`)."""
     W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
                                                         zeta_star, xi, u_tab, thz_tab, thx_tab)
     W_c, T_c, W_f_max = contact_rules(d, lag, no_cut, W_c, T_c, W_f_max)
@@ -134,7 +134,7 @@ def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, upsilon, ring_t, rin
     Phi_b + j dt Omega_b (positions extrapolated with the held velocities).
 
     ``transport``: the cut surface ``upsilon`` (5.44); else the delay history (ring_*,
-    idx, delay_out of :func:`fmus.bitrock.delay.delay_step`, sampled at the step's
+    idx, delay_out of :func:`drillcosim.fmus.bitrock.delay.delay_step`, sampled at the step's
     midpoint, time t_base + (k + j + 1/2) dt).  c = (b, a, n, l_n, zeta_star, xi,
     2 pi / n).  y = (W_c, T_c, W_f_max, f_ratio, d, W_b, T_b, MSE, k*, Z_b, bounce steps,
     t_n, lag): the law's outputs, bounce count, t_n and lag after every step; W_b, T_b,
@@ -257,7 +257,7 @@ class BitRockStepper:
     def advance(self, dt: float, u: np.ndarray, m: int) -> tuple[int, int]:
         """m steps of :func:`bitrock_steps` with u = (V_b, Omega_b, U_b, Phi_b, W_f, T_f)
         held; returns its (steps done, status), status BR_OK or BR_BACKWARD.
-        Raises :class:`~fmus.bitrock.delay.DelayHistoryTooShort` or ValueError (bad
+        Raises :class:`~drillcosim.fmus.bitrock.delay.DelayHistoryTooShort` or ValueError (bad
         kinematics) naming the time."""
         if dt != self.dt:
             self.t0, self.k, self.dt = self.t, 0, dt

@@ -51,7 +51,7 @@ Regimes the thesis leaves open, chosen here:
     at theta = 1 is the rock left at theta = 0).  While the blade cuts (Upsilon(1) >= 0)
     this is (5.14).  Keeping (5.14) in bounce would lay new rock at the tip of a blade
     in the air, which the bit could then climb on.  The cutting law gives zero force
-    for d_n < 0 (:mod:`fmus.bitrock.stepper`); :class:`CutSurface` counts these steps.
+    for d_n < 0 (:mod:`drillcosim.fmus.bitrock.stepper`); :class:`CutSurface` counts these steps.
 """
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ import math
 import numba
 import numpy as np
 
-from fmus.common.validation import check_range
+from ..common.validation import check_range
 
 
 @numba.njit(cache=True)

@@ -5,7 +5,7 @@ import copy
 
 import numpy as np
 
-from fmus.common.validation import ParameterError, check_range
+from .validation import ParameterError, check_range
 
 
 def substep_count(component: str, t: float, macro: float, internal: float) -> tuple[int, str]:
@@ -38,7 +38,7 @@ class Substeps:
 def warm_up(component, dt: float, u: np.ndarray) -> None:
     """Compile the component's step kernels now (exitInitializationMode), not in the first
     doStep: take one step of length dt with the input vector ``u`` (the stepper contract
-    of :mod:`fmus.common.fmi`) on a deep copy and drop the copy.
+    of :mod:`drillcosim.fmus.common.fmi`) on a deep copy and drop the copy.
 
     An FMU extracted to a new folder has no numba cache, so the first call compiles;
     doing it here keeps compilation out of the stepping loop (and its timing).

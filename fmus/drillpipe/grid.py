@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmus.common.validation import ParameterError, check_range
-from fmus.drillpipe.params import DrillPipeParams
+from ..common.validation import ParameterError, check_range
+from .params import DrillPipeParams
 
 # Relative round-off allowed when deciding that L / (c dt) is an integer and that a
 # Courant number is 1: dt, c and L are decimal inputs, so their binary quotient carries

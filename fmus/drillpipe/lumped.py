@@ -17,7 +17,7 @@ BHA's end velocity of the previous step) carries it to this step's midpoint over
 :func:`midpoint_interval` (the previous midpoint to t at the previous end velocity, t to
 the new midpoint at the same velocity, as q^E = q^M + u^E h/2 and q^M = q^B + u^B h/2
 do): theta^M = Omega_0 t^M - Phi_L^M exactly for Omega_0 held.  The monolithic solver
-(:mod:`orchestrator.lumped`) and the pipe FMU both step the twist this way.
+(:mod:`drillcosim.solvers.lumped`) and the pipe FMU both step the twist this way.
 """
 from __future__ import annotations
 

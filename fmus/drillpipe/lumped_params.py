@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmus.common.validation import Validated, param
+from ..common.validation import Validated, param
 
 # Table B.3 drill pipe: C_p = G J_p / L_p with J_p = pi/2 (r_po^4 - r_pi^4).
 _J_P = 0.5 * math.pi * (0.067 ** 4 - 0.056 ** 4)

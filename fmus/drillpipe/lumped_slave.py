@@ -2,7 +2,7 @@
 
 The torsional spring C_p between the top drive and the pipe-BHA interface, the submerged
 weight W_s and the hook-load H_0 on the lumped mass, axial damping D; the pipe's mass and
-inertia belong to the BHA (see :mod:`fmus.drillpipe.lumped`).  Same signals as the
+inertia belong to the BHA (see :mod:`drillcosim.fmus.drillpipe.lumped`).  Same signals as the
 distributed pipe: inputs V_L, Omega_L, H_0, Omega_0; outputs W_L, T_L, T_0, V_0.
 
 A doStep over [t, t + h] carries the twist to the step's midpoint with the inputs at t
@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import warm_up
-from fmus.drillpipe.lumped import (lumped_pipe_forces, lumped_pipe_surface,
+from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.substeps import warm_up
+from .lumped import (lumped_pipe_forces, lumped_pipe_surface,
                                    lumped_pipe_twist_step, midpoint_interval)
-from fmus.drillpipe.lumped_params import LumpedPipeParams
+from .lumped_params import LumpedPipeParams
 
 
 class LumpedPipeComponent:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmus.common.validation import Validated, param
+from ..common.validation import Validated, param
 
 
 # k_a, k_t (and the rock's mu) are not printed for chapter 5 (parameters.md).  Chosen by
@@ -36,7 +36,7 @@ class DrillPipeParams(Validated):
     dt: float = param(1e-3, "s", "chosen: PDE time step; see drillpipe.grid", lo=0.0, lo_open=True)
 
     def _check(self):
-        from fmus.common.validation import check_range
+        from ..common.validation import check_range
         check_range("DrillPipeParams.r_pi", self.r_pi, 0.0, self.r_po, hi_open=True)
 
     @property

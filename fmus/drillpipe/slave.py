@@ -4,17 +4,17 @@ Inputs V_L, Omega_L (interface velocities, BHA -> pipe) and the rig's H_0, Omega
 outputs W_L, T_L (5.43, pipe -> BHA), surface torque T_0 and hook speed V_0.  The
 initial state is the steady state of Appendix C.1 given by the parameters V_ss (uniform
 axial velocity), H_ss (hook-load), Omega_ss (rotation) and T0_ss (surface torque), which
-the master computes (:mod:`orchestrator.steady_state`).  A macro step is a whole number
+the master computes (:mod:`drillcosim.solvers.steady_state`).  A macro step is a whole number
 of PDE steps dt, taken with the inputs held.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from fmus.common.fmi import SteppedSlave, Var, build_params, parameter_vars
-from fmus.common.substeps import Substeps, warm_up
-from fmus.drillpipe.params import DrillPipeParams
-from fmus.drillpipe.stepper import NonFiniteStateError, PipeStepper
+from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.substeps import Substeps, warm_up
+from .params import DrillPipeParams
+from .stepper import NonFiniteStateError, PipeStepper
 
 
 class PipeComponent:

@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 
-from fmus.drillpipe import kernels
-from fmus.drillpipe.grid import PipeGrid, pipe_grid
-from fmus.drillpipe.params import DrillPipeParams
+from . import kernels
+from .grid import PipeGrid, pipe_grid
+from .params import DrillPipeParams
 
 
 class NonFiniteStateError(FloatingPointError):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import copy
 
-from orchestrator.studies.spec import StudySpec, parse_spec
+from drillcosim.studies.spec import StudySpec, parse_spec
 
 kN = 1e3
 MPa = 1e6
@@ -47,7 +47,7 @@ BUILTIN = {
         description="Figs. 4.9, 4.12-4.15, B.1: layered-formation KPIs against H/b in 1..10, "
                     "H_0 = 420 and 440 kN, 80 rpm, BM and AST.",
         fixed={"rpm": 80.0},
-        # no_cut: the AST turns backwards at ~55 s (orchestrator.lumped); the blades then cut
+        # no_cut: the AST turns backwards at ~55 s (drillcosim.solvers.lumped); the blades then cut
         # nothing behind the cut front instead of stopping the run (status recorded).
         run={"backward": "no_cut"},
         grid=dict(product={"model": ["BM", "AST"], "H_0": [420 * kN, 440 * kN]},
@@ -92,7 +92,7 @@ FIGURES = {
 def builtin_data(name: str) -> dict:
     """A copy of the built-in study's data (edit it for reduced versions)."""
     if name not in BUILTIN:
-        from fmus.common.validation import ParameterError
+        from drillcosim.fmus.common.validation import ParameterError
         raise ParameterError(f"study = {name!r} is not a built-in study; choose one of "
                              f"{sorted(BUILTIN)} or give a TOML file")
     return copy.deepcopy(BUILTIN[name])
@@ -113,7 +113,7 @@ def resolve_spec(name_or_path: str, solver: str | None = None) -> StudySpec:
         import tomllib
         path = Path(name_or_path)
         if not path.is_file():
-            from fmus.common.validation import ParameterError
+            from drillcosim.fmus.common.validation import ParameterError
             raise ParameterError(f"study = {name_or_path!r} is neither a built-in study "
                                  f"({sorted(BUILTIN)}) nor a file")
         data = tomllib.loads(path.read_text())

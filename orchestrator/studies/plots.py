@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from orchestrator.studies.store import Store  # noqa: E402
+from drillcosim.studies.store import Store  # noqa: E402
 
 kN, MPa = 1e3, 1e6
 LABELS = {"rop": "ROP [mm/s]", "efficiency": r"efficiency $\eta$ [-]", "doc": "d [mm]",

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from orchestrator.studies.builtin import FIGURES
-from orchestrator.studies.plots import optimal_designs, plot_store
-from orchestrator.studies.store import Store
+from drillcosim.studies.builtin import FIGURES
+from drillcosim.studies.plots import optimal_designs, plot_store
+from drillcosim.studies.store import Store
 
 kN, MPa = 1e3, 1e6
 

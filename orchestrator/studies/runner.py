@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fmus.common.validation import ParameterError
-from orchestrator.studies.spec import KPI_NAMES, RunTask, StudySpec
-from orchestrator.studies.store import Store
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.studies.spec import KPI_NAMES, RunTask, StudySpec
+from drillcosim.studies.store import Store
 
 LUMPED_SERIES = ("t", "U_b", "V_b", "Omega_b", "W_c", "T_c", "W_f", "T_f", "d_n", "k", "T_L",
                  "W_L")
@@ -33,8 +33,8 @@ def _nan_kpis(family: str) -> dict:
 
 
 def _chapter2(task: RunTask):
-    from orchestrator.lumped import simulate
-    from orchestrator.lumped_kpis import cycle_kpis
+    from drillcosim.solvers.lumped import simulate
+    from drillcosim.analysis.lumped_kpis import cycle_kpis
 
     s = task.settings
     r = simulate(task.system, s["t_end"], dt=s["dt"])
@@ -47,8 +47,8 @@ def _chapter2(task: RunTask):
 
 
 def _chapter4(task: RunTask):
-    from orchestrator.lumped import nominal_state, simulate
-    from orchestrator.lumped_kpis import interbedded_kpis
+    from drillcosim.solvers.lumped import nominal_state, simulate
+    from drillcosim.analysis.lumped_kpis import interbedded_kpis
 
     s, system = task.settings, task.system
     V_0 = nominal_state(system).V_0
@@ -74,11 +74,11 @@ def _chapter4(task: RunTask):
 def _chapter5_result(task: RunTask):
     s = task.settings
     if task.solver == "monolithic":
-        from orchestrator.distributed import initial_model, simulate
+        from drillcosim.solvers.chapter5 import initial_model, simulate
         return simulate(initial_model(task.system), s["t_end"], s["dt_out"])
-    from orchestrator.drillstring import OUTPUTS, system_description
-    from orchestrator.master import simulate
-    from orchestrator.system import parse_system
+    from drillcosim.systems.chapter5 import OUTPUTS, system_description
+    from drillcosim.cosim.master import simulate
+    from drillcosim.cosim.system import parse_system
 
     if task.fmu_dir is None:
         raise ParameterError("solver = 'cosim' needs the FMU folder (run_study builds it)")
@@ -94,7 +94,7 @@ def _chapter5_result(task: RunTask):
 
 
 def _chapter5(task: RunTask):
-    from orchestrator.nominal import run_kpis, stick_fraction
+    from drillcosim.analysis.operating_point import run_kpis, stick_fraction
 
     r = _chapter5_result(task)
     bounce = int(r.metadata.get("bounce_steps", 0))
@@ -156,7 +156,7 @@ def _client(scheduler: str | None, n_workers: int | None, processes: bool):
 
 
 def _build_fmus(store: Store) -> str:
-    from orchestrator.build import build_all
+    from drillcosim.cosim.build import build_all
 
     fmu_dir = store.path / "fmus"
     if not all((fmu_dir / f).exists() for f in ("DrillPipe.fmu", "BitRock.fmu", "BhaAst.fmu")):

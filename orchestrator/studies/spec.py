@@ -3,7 +3,7 @@
 A study is written in TOML (or given as the same plain data)::
 
     name = "ch5_tuning"
-    family = "chapter5"            # chapter2 | chapter4 | chapter5 (orchestrator.presets)
+    family = "chapter5"            # chapter2 | chapter4 | chapter5 (drillcosim.presets)
     solver = "monolithic"          # or "cosim" (FMU co-simulation, chapter 5)
     kpis = ["efficiency", "rop"]   # kept in the store (default: all of the family's)
 
@@ -54,8 +54,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from fmus.common.validation import ParameterError, check_choice, check_range
-from orchestrator.presets import PRESETS, SystemParams
+from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
+from drillcosim.presets import PRESETS, SystemParams
 
 FAMILIES = tuple(PRESETS)
 SOLVERS = ("monolithic", "cosim")
@@ -64,9 +64,9 @@ RUN_DEFAULTS = {
     # chapter 2: Sec. 2.3; limit cycles settle by ~30 s (tests/lumped/test_lumped_performance.py)
     "chapter2": dict(t_end=100.0, t_start=40.0, dt=2e-3),
     # chapter 4: 30 s settling in the first (soft) layer before the layers (Sec. 4.3.1);
-    # backward: what the lumped solver does when the bit turns backwards (orchestrator.lumped)
+    # backward: what the lumped solver does when the bit turns backwards (drillcosim.solvers.lumped)
     "chapter4": dict(t_end=160.0, settle=30.0, dt=2e-3, backward="stop"),
-    # chapter 5: orchestrator.nominal (T_END, T_START); KPIs sampled every PDE step
+    # chapter 5: drillcosim.analysis.operating_point (T_END, T_START); KPIs sampled every PDE step
     "chapter5": dict(t_end=80.0, t_start=40.0, dt_out=1e-3),
 }
 
@@ -275,10 +275,10 @@ def _check_feasible(family: str, system: SystemParams) -> None:
     """
     try:
         if family == "chapter5":
-            from orchestrator.steady_state import steady_state
+            from drillcosim.solvers.steady_state import steady_state
             steady_state(system.pipe, system.bha, system.bitrock, system.rig)
         else:
-            from orchestrator.lumped import nominal_state
+            from drillcosim.solvers.lumped import nominal_state
             nominal_state(system)
     except ParameterError:
         raise

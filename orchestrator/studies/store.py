@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from orchestrator.studies.spec import StudySpec, parse_spec
+from drillcosim.studies.spec import StudySpec, parse_spec
 
 
 def _atomic_write(path: Path, write) -> None:

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from fmus.bha_ast import kernels
-from fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.bha_ast import kernels
+from drillcosim.fmus.bha_ast.params import BHAParams
 
 EPS = np.finfo(float).eps
 P = BHAParams()

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from fmus.bha_ast import kernels
-from fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.bha_ast import kernels
+from drillcosim.fmus.bha_ast.params import BHAParams
 
 EPS = np.finfo(float).eps
 TOL = 1e-12  # prox tolerance used throughout (BHAParams default)

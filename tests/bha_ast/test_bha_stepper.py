@@ -4,8 +4,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fmus.bha_ast.params import BHAParams
-from fmus.bha_ast.stepper import BHAStepError, BHAStepper
+from drillcosim.fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.bha_ast.stepper import BHAStepError, BHAStepper
 
 W_F_MAX, F_RATIO = 93.312e3, 0.0337
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fmus.bitrock.delay import DelayHistory, DelayHistoryTooShort, delay_init, delay_step
+from drillcosim.fmus.bitrock.delay import DelayHistory, DelayHistoryTooShort, delay_init, delay_step
 
 N_BLADES = 6
 BLADE = 2.0 * math.pi / N_BLADES

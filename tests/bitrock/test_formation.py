@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from fmus.bitrock.formation import Formation, formation_law, layer_state, locate
-from fmus.bitrock.laws import bit_constants, two_layer_law
-from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
-from fmus.bitrock.profile import ParabolicProfile
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.bitrock.formation import Formation, formation_law, layer_state, locate
+from drillcosim.fmus.bitrock.laws import bit_constants, two_layer_law
+from drillcosim.fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from drillcosim.fmus.bitrock.profile import ParabolicProfile
+from drillcosim.fmus.common.validation import ParameterError
 
 BIT = BitParams()  # b = 0.222 m, a = 0.108 m
 SOFT = RockLayer(epsilon=100e6, sigma=100e6, mu=0.5)

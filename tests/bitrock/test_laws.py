@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fmus.bitrock.laws import (bit_constants, homogeneous_law, layer_law, transition_law,
+from drillcosim.fmus.bitrock.laws import (bit_constants, homogeneous_law, layer_law, transition_law,
                                two_layer_law)
-from fmus.bitrock.params import BitParams, RockLayer
-from fmus.bitrock.profile import ParabolicProfile, UserProfile
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.bitrock.params import BitParams, RockLayer
+from drillcosim.fmus.bitrock.profile import ParabolicProfile, UserProfile
+from drillcosim.fmus.common.validation import ParameterError
 
 BIT = BitParams()  # Table B.2 / 3.1: n = 6, zeta = 0.625, l_n = 1.2 mm, a = 10.8 cm, b = 22.2 cm
 SOFT = RockLayer(epsilon=100e6, sigma=100e6, mu=0.5)  # Table 3.1

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from fmus.bitrock.params import BitParams
-from fmus.bitrock.profile import (FlatProfile, LinearProfile, ParabolicProfile, UserProfile,
+from drillcosim.fmus.bitrock.params import BitParams
+from drillcosim.fmus.bitrock.profile import (FlatProfile, LinearProfile, ParabolicProfile, UserProfile,
                                   bisect_q_of_u, engaged_fractions, profile_for, quad_int_xi,
                                   quad_int_zeta)
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.common.validation import ParameterError
 
 A_Z = 0.222 / 0.108  # Table 3.1: b/a
 Q = np.linspace(0.0, 1.0, 101)

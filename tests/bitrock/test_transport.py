@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fmus.bitrock.transport import (CutSurface, courant_number, depth_of_cut_per_blade,
+from drillcosim.fmus.bitrock.transport import (CutSurface, courant_number, depth_of_cut_per_blade,
                                     n_substeps, n_theta_courant_one, steady_depth_of_cut,
                                     steady_profile, transport_step)
 

@@ -6,9 +6,9 @@ import dataclasses
 
 import numpy as np
 
-from fmus.drillpipe.grid import pipe_grid
-from fmus.drillpipe.params import DrillPipeParams
-from fmus.drillpipe.stepper import PipeStepper
+from drillcosim.fmus.drillpipe.grid import pipe_grid
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.drillpipe.stepper import PipeStepper
 
 EPS = np.finfo(float).eps
 # G = E / 4 makes c_t = c_a / 2 (2500 m/s): with dt = 1e-3 s both families run at C = 1

@@ -10,9 +10,9 @@ uses exact equality and no tolerance.
 import numpy as np
 import pytest
 
-from fmus.drillpipe import kernels as K
-from fmus.drillpipe.grid import pipe_grid
-from fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.drillpipe import kernels as K
+from drillcosim.fmus.drillpipe.grid import pipe_grid
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
 
 P = DrillPipeParams()
 G = pipe_grid(P)          # C_a = 1 (exact transport), C_t = 0.99898 at L = 1000 m, dt = 1 ms

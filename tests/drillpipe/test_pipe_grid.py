@@ -3,9 +3,9 @@ import dataclasses
 
 import pytest
 
-from fmus.common.validation import ParameterError
-from fmus.drillpipe.grid import pipe_grid
-from fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.fmus.drillpipe.grid import pipe_grid
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
 
 
 @pytest.mark.parametrize("L, N_a", [(700.0, 140), (1000.0, 200), (1500.0, 300)])

@@ -3,9 +3,9 @@ import numba
 import numpy as np
 import pytest
 
-from fmus.drillpipe import kernels as K
-from fmus.drillpipe.grid import pipe_grid
-from fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.drillpipe import kernels as K
+from drillcosim.fmus.drillpipe.grid import pipe_grid
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
 
 P = DrillPipeParams()
 G = pipe_grid(P)

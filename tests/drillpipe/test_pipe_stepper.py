@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from fmus.drillpipe.params import DrillPipeParams
-from fmus.drillpipe.stepper import NonFiniteStateError, PipeStepper
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.drillpipe.stepper import NonFiniteStateError, PipeStepper
 
 P = DrillPipeParams()
 RNG = np.random.default_rng(3)

@@ -4,9 +4,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fmus.drillpipe.grid import pipe_grid
-from fmus.drillpipe.params import DrillPipeParams
-from fmus.drillpipe.stepper import PipeStepper
+from drillcosim.fmus.drillpipe.grid import pipe_grid
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.drillpipe.stepper import PipeStepper
 
 EPS = np.finfo(float).eps
 P0 = DrillPipeParams(k_a=0.0, k_t=0.0)  # undamped pipe: exact solutions are translations
@@ -185,7 +185,7 @@ def test_grid_scale_mode_is_not_amplified_by_damping(C):
     """The alternating-sign velocity mode with damping k: with the source at the arrival
     node (5.35 as printed) it grows at Courant 1 by 1 + k dt per step (e^{k t}); with the
     source taken where the characteristic departs the stored energy never grows."""
-    from fmus.drillpipe.kernels import upwind_family
+    from drillcosim.fmus.drillpipe.kernels import upwind_family
     energy = grid_scale_energy(upwind_family, C)
     assert np.all(np.diff(energy) <= 1e-15 * energy[0])
     assert energy[-1] < 0.5 * energy[0]

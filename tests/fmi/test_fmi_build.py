@@ -15,8 +15,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from orchestrator.build import BuildError, build_all, build_fmu, unit_exponents
-from orchestrator.master import init_numba_in_host
+from drillcosim.cosim.build import BuildError, build_all, build_fmu, unit_exponents
+from drillcosim.cosim.master import init_numba_in_host
 from toy_mass import mass_substeps
 
 REPO = Path(__file__).resolve().parents[2]
@@ -49,7 +49,7 @@ def test_pythonfmu_output_as_built_fails_validation(tmp_path):
 def test_model_description_carries_units_structure_and_exact_starts(tmp_path):
     script = tmp_path / "exact_start.py"
     script.write_text(textwrap.dedent("""
-        from fmus.common.fmi import SteppedSlave, Var
+        from drillcosim.fmus.common.fmi import SteppedSlave, Var
         class ExactStart(SteppedSlave):
             variables = (Var.parameter("k", 0.1 + 0.2, "N m s/rad", "a start %.16g loses"),
                          Var.input("u", 1 / 3, "", "dimensionless input"),
@@ -68,7 +68,7 @@ def test_model_description_carries_units_structure_and_exact_starts(tmp_path):
     assert [u.attrib for u in root.find("ModelStructure/InitialUnknowns")] == [{"index": "3"}]
     with zipfile.ZipFile(fmu) as z:
         names = z.namelist()
-    assert "resources/fmus/common/fmi.py" in names and "resources/exactstart_model.py" in names
+    assert "resources/drillcosim/fmus/common/fmi.py" in names and "resources/exactstart_model.py" in names
     assert not any("__pycache__" in n for n in names)
 
 
@@ -148,14 +148,14 @@ import importlib.util, json, sys
 sys.meta_path[:] = [f for f in sys.meta_path
                     if not getattr(f, "__module__", "").startswith("__editable__")]
 sys.path[:] = [p for p in sys.path if not p.startswith(REPO)]
-assert importlib.util.find_spec("fmus") is None and importlib.util.find_spec("orchestrator") is None
+assert importlib.util.find_spec("drillcosim") is None
 import numba, numpy
-numba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))   # JIT set up by the host (orchestrator.master)
+numba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))   # JIT set up by the host (drillcosim.cosim.master)
 from fmpy import simulate_fmu
 res = simulate_fmu(sys.argv[1], stop_time=1.0, output_interval=0.1, output=["x", "v"],
                    start_values={"m": 1.5, "F": 0.4, "n_sub": 3})
 print(json.dumps(dict(x=res["x"].tolist(), v=res["v"].tolist(), time=res["time"].tolist(),
-                      fmus=sys.modules["fmus"].__file__, numba=sys.modules["numba"].__file__)))
+                      fmus=sys.modules["drillcosim.fmus"].__file__, numba=sys.modules["numba"].__file__)))
 """
 
 

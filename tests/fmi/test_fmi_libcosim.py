@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from orchestrator.libcosim_run import simulate_libcosim
-from orchestrator.master import simulate
-from orchestrator.system import parse_system
+from drillcosim.cosim.libcosim import simulate_libcosim
+from drillcosim.cosim.master import simulate
+from drillcosim.cosim.system import parse_system
 from toy_mass import mass_substeps
 
 H_NS, N = 50_000_000, 20   # macro step 0.05 s in libcosim's integer nanoseconds

@@ -1,14 +1,14 @@
-"""fmus.common.fmi without an FMU: the slave classes driven directly from Python."""
+"""drillcosim.fmus.common.fmi without an FMU: the slave classes driven directly from Python."""
 import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from fmus.bitrock.params import BitRockParams
-from fmus.common.fmi import ComponentError, Var, build_params, parameter_vars
-from fmus.common.validation import ParameterError
-from fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.bitrock.params import BitRockParams
+from drillcosim.fmus.common.fmi import ComponentError, Var, build_params, parameter_vars
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
 from toy_fail import ToyFail
 from toy_mass import ToyMass, mass_substeps
 

@@ -6,7 +6,7 @@ the end time of the last completed step; input u is echoed as u_last.
 """
 import numpy as np
 
-from fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.fmi import SteppedSlave, Var
 
 
 class FailStepper:

@@ -6,7 +6,7 @@ communication step, F held: v += d (F - c v) / m, then x += d v, d = dt / n_sub.
 import numpy as np
 from numba import njit
 
-from fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.fmi import SteppedSlave, Var
 
 
 @njit(cache=True)

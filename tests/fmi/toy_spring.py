@@ -4,7 +4,7 @@ de/dt = v (exact over a step with v held: e += dt v), F = -k e.
 """
 import numpy as np
 
-from fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.fmi import SteppedSlave, Var
 
 
 class SpringStepper:

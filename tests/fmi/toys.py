@@ -1,7 +1,7 @@
 """Build the toy FMUs of the FMI tests (each build takes well under a second)."""
 from pathlib import Path
 
-from orchestrator.build import build_fmu
+from drillcosim.cosim.build import build_fmu
 
 HERE = Path(__file__).parent
 TOYS = ("toy_mass", "toy_spring", "toy_fail")

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from fmus.bha_ast import spatial
-from fmus.bha_ast.kernels import prox_C_a, prox_C_t
-from orchestrator.lumped import OK, simulate
-from orchestrator.presets import chapter2
-from orchestrator.studies.spec import build_point
+from drillcosim.fmus.bha_ast import spatial
+from drillcosim.fmus.bha_ast.kernels import prox_C_a, prox_C_t
+from drillcosim.solvers.lumped import OK, simulate
+from drillcosim.presets import chapter2
+from drillcosim.studies.spec import build_point
 
 EPS = np.finfo(float).eps
 # n a sigma l_n and mu a xi / 2 of the chapter-2 bit and rock (Table 2.1), as the formation

@@ -10,16 +10,16 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from fmus.bitrock.slave import BitRockComponent
-from fmus.bitrock.stepper import (BOUNCE_TOL, LAG_TOL, behind_cut_front, contact_rules,
+from drillcosim.fmus.bitrock.slave import BitRockComponent
+from drillcosim.fmus.bitrock.stepper import (BOUNCE_TOL, LAG_TOL, behind_cut_front, contact_rules,
                                   delay_law, in_bounce)
-from fmus.drillpipe.lumped import lumped_pipe_twist_step, midpoint_interval
-from orchestrator.lumped import simulate
-from orchestrator.drillstring import write_system_file
-from orchestrator.lumped_system import FMU_FILES, system_description
-from orchestrator.master import simulate as cosimulate
-from orchestrator.presets import chapter2, chapter4
-from orchestrator.system import load_system, parse_system
+from drillcosim.fmus.drillpipe.lumped import lumped_pipe_twist_step, midpoint_interval
+from drillcosim.solvers.lumped import simulate
+from drillcosim.systems.chapter5 import write_system_file
+from drillcosim.systems.lumped import FMU_FILES, system_description
+from drillcosim.cosim.master import simulate as cosimulate
+from drillcosim.presets import chapter2, chapter4
+from drillcosim.cosim.system import load_system, parse_system
 
 # FMU output -> monolithic record channel
 PAIRS = (("bha.U_b", "U_b"), ("bha.V_b", "V_b"), ("bha.Phi_b", "Phi_b"), ("bha.Omega_b", "Omega_b"),
@@ -119,9 +119,9 @@ def test_pipe_twist_steps_are_exact_at_the_midpoints():
 
 
 def test_delay_law_cuts_nothing_behind_the_cut_front_with_no_cut():
-    from fmus.bitrock.laws import bit_constants
-    from fmus.bitrock.formation import Formation
-    from fmus.bitrock.profile import profile_for
+    from drillcosim.fmus.bitrock.laws import bit_constants
+    from drillcosim.fmus.bitrock.formation import Formation
+    from drillcosim.fmus.bitrock.profile import profile_for
     br = chapter4("AST").bitrock
     c, f = bit_constants(br.bit), Formation.from_params(br).arrays()
     tab = profile_for(br.bit).table()

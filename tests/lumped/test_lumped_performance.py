@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from orchestrator.lumped import nominal_state, simulate
-from orchestrator.dimensionless import table_b_1
-from orchestrator.lumped_kpis import (cycle_kpis, first_harmonic, interbedded_kpis,
+from drillcosim.solvers.lumped import nominal_state, simulate
+from drillcosim.analysis.dimensionless import table_b_1
+from drillcosim.analysis.lumped_kpis import (cycle_kpis, first_harmonic, interbedded_kpis,
                                       thesis_comparison, two_layer_mean)
-from orchestrator.presets import chapter2, chapter4
+from drillcosim.presets import chapter2, chapter4
 
 T_END, T_AVG = 100.0, 40.0   # s: limit cycles are reached by ~30 s at these points
 

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common.validation import ParameterError
-from orchestrator.lumped import BACKWARD, BIT_BOUNCE, nominal_state, simulate
-from orchestrator.presets import chapter2, chapter4
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.solvers.lumped import BACKWARD, BIT_BOUNCE, nominal_state, simulate
+from drillcosim.presets import chapter2, chapter4
 
 
 @pytest.mark.parametrize("system", [chapter2("BM"), chapter2("AST"),

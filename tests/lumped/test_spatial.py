@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from fmus.bha_ast import kernels, spatial
-from fmus.bha_ast.params import BHAParams
-from fmus.drillpipe import lumped as pipe
+from drillcosim.fmus.bha_ast import kernels, spatial
+from drillcosim.fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.drillpipe import lumped as pipe
 
 RNG = np.random.default_rng(7)
 EPS = np.finfo(float).eps

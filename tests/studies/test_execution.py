@@ -10,9 +10,9 @@ import pandas as pd
 import pytest
 from dask.distributed import Client, LocalCluster
 
-from orchestrator.studies.runner import run_study
-from orchestrator.studies.spec import parse_spec
-from orchestrator.studies.store import Store
+from drillcosim.studies.runner import run_study
+from drillcosim.studies.spec import parse_spec
+from drillcosim.studies.store import Store
 
 # 24 chapter-5 runs of 80 s (~0.06 s each): long enough to kill the study mid-way.
 TOML = """
@@ -47,7 +47,7 @@ def spec_file(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def spec(spec_file):
-    from orchestrator.studies.spec import load_spec
+    from drillcosim.studies.spec import load_spec
     return load_spec(spec_file)
 
 
@@ -77,7 +77,7 @@ def test_one_and_two_workers_give_identical_results(spec, reference, tmp_path):
 def test_killed_study_resumes_without_redoing_or_losing_runs(spec, spec_file, reference,
                                                              tmp_path):
     store = tmp_path / "store"
-    cmd = [sys.executable, "-m", "orchestrator.cli", "study", str(spec_file), "--store",
+    cmd = [sys.executable, "-m", "drillcosim.app.cli", "study", str(spec_file), "--store",
            str(store), "--workers", "1", "--quiet"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
@@ -146,8 +146,8 @@ def test_cosim_solver_gives_the_monolithic_results(tmp_path):
 def test_cosim_runs_report_bounce_and_backward_counts_as_the_monolithic_solver():
     """The validity flags of a co-simulated run come from the same counts."""
     import tempfile
-    from orchestrator.build import build_all
-    from orchestrator.studies.runner import _chapter5_result
+    from drillcosim.cosim.build import build_all
+    from drillcosim.studies.runner import _chapter5_result
     spec = parse_spec(__import__("tomllib").loads(
         COSIM_TOML.format(solver="cosim").replace('model = ["BM", "AST"]', 'model = ["BM"]\nrock = [60e6]')))
     fmus = tempfile.mkdtemp()

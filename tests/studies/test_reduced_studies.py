@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from dask.distributed import Client, LocalCluster
 
-from orchestrator.studies.builtin import builtin_data
-from orchestrator.studies.plots import plot_store
-from orchestrator.studies.report import write_report
-from orchestrator.studies.runner import run_study
-from orchestrator.studies.spec import parse_spec
-from orchestrator.studies.store import Store
+from drillcosim.studies.builtin import builtin_data
+from drillcosim.studies.plots import plot_store
+from drillcosim.studies.report import write_report
+from drillcosim.studies.runner import run_study
+from drillcosim.studies.spec import parse_spec
+from drillcosim.studies.store import Store
 
 kN, MPa = 1e3, 1e6
 

@@ -3,10 +3,10 @@ import math
 
 import pytest
 
-from fmus.common.validation import ParameterError
-from orchestrator.cli import main
-from orchestrator.studies.builtin import BUILTIN, builtin_spec
-from orchestrator.studies.spec import parse_spec
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.app.cli import main
+from drillcosim.studies.builtin import BUILTIN, builtin_spec
+from drillcosim.studies.spec import parse_spec
 
 BASE = dict(name="s", family="chapter5", fixed={"H_0": 56.6e3}, run={"t_end": 4.0, "t_start": 2.0})
 

@@ -1,6 +1,6 @@
 import pytest
 
-from orchestrator.build import build_all
+from drillcosim.cosim.build import build_all
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,7 @@ and mitigates the torque-on-interface loading (Fig. 5.13).
 """
 import pytest
 
-from orchestrator.nominal import compare_models, stick_fraction
+from drillcosim.analysis.operating_point import compare_models, stick_fraction
 
 
 @pytest.fixture(scope="module")

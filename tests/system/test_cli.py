@@ -1,9 +1,9 @@
 """The command line: `drillcosim fmus build` and `drillcosim run SYSTEM`."""
 import pandas as pd
 
-from orchestrator.cli import main
-from orchestrator.drillstring import system_description, write_system_file
-from orchestrator.presets import chapter5
+from drillcosim.app.cli import main
+from drillcosim.systems.chapter5 import system_description, write_system_file
+from drillcosim.presets import chapter5
 
 
 def test_fmus_build_and_run_a_system_file(tmp_path, capsys):

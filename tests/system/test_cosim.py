@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from orchestrator.distributed import COLUMNS, initial_model, simulate
-from orchestrator.drillstring import FMU_FILES, system_description
-from orchestrator.libcosim_run import simulate_libcosim
-from orchestrator.master import simulate as cosimulate
-from orchestrator.presets import chapter5
-from orchestrator.system import parse_system
+from drillcosim.solvers.chapter5 import COLUMNS, initial_model, simulate
+from drillcosim.systems.chapter5 import FMU_FILES, system_description
+from drillcosim.cosim.libcosim import simulate_libcosim
+from drillcosim.cosim.master import simulate as cosimulate
+from drillcosim.presets import chapter5
+from drillcosim.cosim.system import parse_system
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -75,20 +75,20 @@ import importlib.util, json, sys
 sys.meta_path[:] = [f for f in sys.meta_path
                     if not getattr(f, "__module__", "").startswith("__editable__")]
 sys.path[:] = [p for p in sys.path if not p.startswith(REPO)]
-assert importlib.util.find_spec("fmus") is None
-import numba, numpy   # set numba's JIT up in the host first (see orchestrator.master)
+assert importlib.util.find_spec("drillcosim") is None
+import numba, numpy   # set numba's JIT up in the host first (see drillcosim.cosim.master)
 numba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))
 from fmpy import simulate_fmu
 res = simulate_fmu(sys.argv[1], stop_time=0.05, output_interval=0.001, output=["W_L", "T_L"],
                    start_values=json.loads(sys.argv[2]))
-print(json.dumps(dict(W_L=res["W_L"].tolist(), fmus=sys.modules["fmus"].__file__)))
+print(json.dumps(dict(W_L=res["W_L"].tolist(), fmus=sys.modules["drillcosim.fmus"].__file__)))
 """
 
 
 def test_pipe_fmu_runs_from_a_copy_outside_the_repo(drill_fmus, tmp_path):
     """The pipe FMU alone, from a copy in a temporary folder, with no project code on the
     path: at its steady state with the interface velocity held at V_0 it stays there."""
-    from orchestrator.steady_state import steady_state
+    from drillcosim.solvers.steady_state import steady_state
     s = chapter5(model="BM")
     ss = steady_state(s.pipe, s.bha, s.bitrock, s.rig)
     copy = tmp_path / "elsewhere" / "DrillPipe.fmu"
@@ -146,8 +146,8 @@ def test_two_pipe_instances_in_one_process_and_reset(drill_fmus):
     """Two instances of the pipe FMU with different inputs side by side, each equal to its
     own PipeStepper run; after fmi2Reset an instance reproduces its run exactly."""
     from fmpy import extract
-    from fmus.drillpipe.stepper import PipeStepper
-    from orchestrator.steady_state import steady_state
+    from drillcosim.fmus.drillpipe.stepper import PipeStepper
+    from drillcosim.solvers.steady_state import steady_state
     s = chapter5(model="BM")
     ss = steady_state(s.pipe, s.bha, s.bitrock, s.rig)
     start = dict(V_ss=ss.V_0, H_ss=s.rig.H_0, Omega_ss=ss.Omega_0, T0_ss=ss.T_00,
@@ -178,8 +178,8 @@ def test_non_finite_values_are_refused(drill_fmus):
     (component, time, which input); nothing is clamped."""
     from fmpy import extract
     from fmpy.fmi1 import FMICallException
-    from orchestrator.steady_state import steady_state
-    from orchestrator.system import SystemFileError
+    from drillcosim.solvers.steady_state import steady_state
+    from drillcosim.cosim.system import SystemFileError
     s = chapter5(model="BM")
     data = system_description(s, drill_fmus, 0.05)
     data["components"]["pipe"]["parameters"]["H_0"] = float("nan")
@@ -190,7 +190,7 @@ def test_non_finite_values_are_refused(drill_fmus):
     start = dict(V_ss=ss.V_0, H_ss=s.rig.H_0, Omega_ss=ss.Omega_0, T0_ss=ss.T_00,
                  Omega_L=ss.Omega_0, H_0=s.rig.H_0, Omega_0=ss.Omega_0)
     from fmpy import read_model_description
-    from orchestrator.master import _Instance   # the master's FMU wrapper, with its logger
+    from drillcosim.cosim.master import _Instance   # the master's FMU wrapper, with its logger
     path = drill_fmus / "DrillPipe.fmu"
     inst = _Instance("pipe", read_model_description(str(path)), extract(str(path)))
     inst.instantiate()
@@ -246,7 +246,7 @@ def test_stale_fmu_is_refused_with_a_clear_message(drill_fmus, tmp_path):
             zout.writestr(item, data)
     data = system_description(chapter5(model="BM"), drill_fmus, 0.01)
     data["components"]["bitrock"]["fmu"] = str(stale)
-    from orchestrator.master import CosimError
+    from drillcosim.cosim.master import CosimError
     with pytest.raises(CosimError, match=r"component 'bitrock': .* was built from another "
-                                         r"version of fmus.bitrock.slave .* rebuild"):
+                                         r"version of drillcosim.fmus.bitrock.slave .* rebuild"):
         cosimulate(parse_system(data))

@@ -1,5 +1,5 @@
 """The main job end to end, shortened (the README's `drillcosim demo` runs 80 s)."""
-from orchestrator.demo import run_demo
+from drillcosim.app.demo import run_demo
 
 
 def test_demo_writes_records_table_and_plots(tmp_path):

@@ -4,9 +4,9 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
-from fmus.common.validation import ParameterError
-from orchestrator.distributed import COLUMNS, initial_model, simulate
-from orchestrator.presets import chapter5
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.solvers.chapter5 import COLUMNS, initial_model, simulate
+from drillcosim.presets import chapter5
 
 
 def stable_case(model):
@@ -83,7 +83,7 @@ def test_off_bottom_hook_load_is_rejected():
 
 
 def test_cfl_violation_is_rejected():
-    from fmus.drillpipe.grid import pipe_grid
+    from drillcosim.fmus.drillpipe.grid import pipe_grid
     s = chapter5()
     with pytest.raises(ParameterError, match="axial Courant number"):
         pipe_grid(s.pipe, N_a=201)

@@ -13,8 +13,8 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
-from orchestrator.distributed import initial_model
-from orchestrator.presets import chapter5
+from drillcosim.solvers.chapter5 import initial_model
+from drillcosim.presets import chapter5
 
 
 def balance_residual(model: str, dt: float, t_end: float = 3.0) -> tuple[float, float]:

@@ -6,10 +6,10 @@ import copy
 import numpy as np
 import pytest
 
-from fmus.bha_ast.stepper import BHAStepError
-from fmus.drillpipe import kernels as pipe_kernels
-from orchestrator.distributed import initial_model
-from orchestrator.presets import chapter5
+from drillcosim.fmus.bha_ast.stepper import BHAStepError
+from drillcosim.fmus.drillpipe import kernels as pipe_kernels
+from drillcosim.solvers.chapter5 import initial_model
+from drillcosim.presets import chapter5
 
 M = 7   # internal steps per macro step
 

@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.common.validation import ParameterError
 
 
 @dataclass(frozen=True)

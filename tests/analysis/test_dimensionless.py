@@ -3,8 +3,8 @@ from decimal import Decimal
 
 import pytest
 
-from orchestrator.dimensionless import table_2_1, table_b_1
-from orchestrator.presets import chapter2, chapter4
+from drillcosim.analysis.dimensionless import table_2_1, table_b_1
+from drillcosim.presets import chapter2, chapter4
 
 # The thesis's printed values (as printed, so the number of digits is the tolerance).
 TABLE_2_1 = {"L_star": "7.13e-4", "t_star": "0.45", "m_star": "0.92", "iota": "0.86",

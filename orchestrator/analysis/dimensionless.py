@@ -1,6 +1,6 @@
 """Dimensionless groups of the lumped models: Table 2.1 (chapter 2) and Table B.1 (chapter 4).
 
-Both are computed from the SI parameters of a :class:`orchestrator.presets.SystemParams`
+Both are computed from the SI parameters of a :class:`drillcosim.presets.SystemParams`
 with a lumped pipe (C_p, D) and the pipe's mass and inertia lumped above the AST:
 M_tot = M_a + M_b, I_tot = I_a + I_b (2.27).  The definitions are the tables' own.
 """
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from fmus.bitrock.laws import bit_constants
+from drillcosim.fmus.bitrock.laws import bit_constants
 
 
 def _common(s) -> dict:

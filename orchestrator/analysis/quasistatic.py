@@ -14,9 +14,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fmus.bitrock.params import BitParams, RockLayer
-from fmus.bitrock.profile import Profile, check_profile_height, profile_for
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.bitrock.params import BitParams, RockLayer
+from drillcosim.fmus.bitrock.profile import Profile, check_profile_height, profile_for
+from drillcosim.fmus.common.validation import ParameterError
 
 
 class ESState(NamedTuple):

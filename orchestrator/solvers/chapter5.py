@@ -11,13 +11,13 @@ Each step of length dt (the PDE step) runs, in the exchange order of the co-simu
    velocities used by the next pipe and bit-rock steps (5.42 / 5.45-5.46).
 
 Regimes the laws exclude are counted, not hidden: steps in bit bounce (d < 0 beyond
-round-off, :func:`fmus.bitrock.stepper.in_bounce`) and steps that end with the bit turning
+round-off, :func:`drillcosim.fmus.bitrock.stepper.in_bounce`) and steps that end with the bit turning
 backwards (Omega_b < 0, which the thesis does not consider, Sec. 5.3.4.1) are reported in
 the run's metadata (``bounce_steps``, ``backward_steps``); a run with either is outside the
 validity of the rate-independent laws.
 
-The kernels are the components' own (:mod:`fmus.drillpipe.kernels`,
-:mod:`fmus.bitrock.transport`, :mod:`fmus.bitrock.stepper`, :mod:`fmus.bha_ast.kernels`),
+The kernels are the components' own (:mod:`drillcosim.fmus.drillpipe.kernels`,
+:mod:`drillcosim.fmus.bitrock.transport`, :mod:`drillcosim.fmus.bitrock.stepper`, :mod:`drillcosim.fmus.bha_ast.kernels`),
 stepped on the arrays of the components' steppers, so this loop and the FMU
 co-simulation execute the same operations; at macro step = dt they agree to round-off.
 """
@@ -30,17 +30,17 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
-from fmus.bha_ast.stepper import BHAStepper
-from fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
-from fmus.bitrock.transport import transport_step
-from fmus.common.substeps import whole_steps
-from fmus.common.validation import ParameterError
-from fmus.drillpipe.kernels import pipe_step
-from fmus.drillpipe.stepper import PipeStepper
-from orchestrator.presets import SystemParams
-from orchestrator.results import RunResult
-from orchestrator.steady_state import SteadyState, steady_state
+from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
+from drillcosim.fmus.bha_ast.stepper import BHAStepper
+from drillcosim.fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
+from drillcosim.fmus.bitrock.transport import transport_step
+from drillcosim.fmus.common.substeps import whole_steps
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.fmus.drillpipe.kernels import pipe_step
+from drillcosim.fmus.drillpipe.stepper import PipeStepper
+from drillcosim.presets import SystemParams
+from drillcosim.cosim.records import RunResult
+from drillcosim.solvers.steady_state import SteadyState, steady_state
 
 # Recorded signals, named "component.variable" as the co-simulation records them.
 COLUMNS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.Phi_b",

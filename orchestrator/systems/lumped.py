@@ -4,14 +4,14 @@ state-dependent delay (BitRock.fmu, doc_model = "delay"; layered rock for chapte
 the lumped BHA with stabilizer friction (BhaLumped.fmu, fmus/bha_ast/lumped_slave.py).
 
 :func:`system_description` turns a chapter-2 or chapter-4 :class:`SystemParams` into a
-system description (the TOML layout of :mod:`orchestrator.system`, written by
-:func:`orchestrator.drillstring.write_system_file`) with the signal contract of the
+system description (the TOML layout of :mod:`drillcosim.cosim.system`, written by
+:func:`drillcosim.systems.chapter5.write_system_file`) with the signal contract of the
 chapter-5 drill string (CONNECTIONS, the forces exchanged) and the initial state of the monolithic
-solver (:func:`orchestrator.lumped.initial_state`: the nominal solution plus the
+solver (:func:`drillcosim.solvers.lumped.initial_state`: the nominal solution plus the
 perturbation).  Gauss-Seidel order pipe -> bit-rock -> BHA: in a macro step h = dt the pipe
 gives W_L, T_L at the step's midpoint, the bit-rock component samples the bit at the
 midpoint for the delay and the law, and the BHA takes its Moreau step with both; these are
-the operations of one step of :func:`orchestrator.lumped.simulate` (which evaluates the
+the operations of one step of :func:`drillcosim.solvers.lumped.simulate` (which evaluates the
 delay and the law before the pipe forces: neither uses the other's result), so the two
 agree bit for bit.  With h = k dt the bit-rock and BHA components sub-step with their inputs
 held (the bit's positions extrapolated at the held velocities) and the pipe takes h as
@@ -19,7 +19,7 @@ one step.
 
 Weights: the pipe's W_s parameter is the submerged weight its lumped mass carries, W_s for
 BM and W_s - W_bs for AST, with W_bs on the section below the tool
-(:func:`orchestrator.lumped.weights`).
+(:func:`drillcosim.solvers.lumped.weights`).
 
 Where the schemes differ: the monolithic run stops at the first bit bounce (d_n < 0), the
 bit-rock FMU goes on with the lost-contact law (W_c = T_c = W_f_max = 0) and counts the
@@ -29,10 +29,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.drillstring import CONNECTIONS as BASE_CONNECTIONS
-from orchestrator.drillstring import FORCE_COUPLING, parameter_values, rock_parameters
-from orchestrator.lumped import DT, PERTURBATION, initial_state, nominal_state, weights
-from orchestrator.presets import SystemParams
+from drillcosim.systems.chapter5 import CONNECTIONS as BASE_CONNECTIONS
+from drillcosim.systems.chapter5 import FORCE_COUPLING, parameter_values, rock_parameters
+from drillcosim.solvers.lumped import DT, PERTURBATION, initial_state, nominal_state, weights
+from drillcosim.presets import SystemParams
 
 FMU_FILES = {"pipe": "LumpedPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaLumped.fmu"}
 
@@ -54,7 +54,7 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, dt: float = 
                        backward: str = "stop", outputs=OUTPUTS) -> dict:
     """The system description dict (module doc); macro_step defaults to the step dt.
 
-    ``perturbation``, ``U_b_start``, ``backward`` as in :func:`orchestrator.lumped.simulate`.
+    ``perturbation``, ``U_b_start``, ``backward`` as in :func:`drillcosim.solvers.lumped.simulate`.
     """
     nom = nominal_state(system)
     init = initial_state(system, nom, perturbation, U_b_start)

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from fmi.toy_mass import mass_substeps as _mass_kernel
-from fmi.toys import build_toys
-from orchestrator.master import format_timing, simulate
-from orchestrator.results import read_results, write_results
-from orchestrator.system import SystemFileError, load_system, parse_system
+from toy_mass import mass_substeps as _mass_kernel
+from toys import build_toys
+from drillcosim.cosim.master import format_timing, simulate
+from drillcosim.cosim.records import read_results, write_results
+from drillcosim.cosim.system import SystemFileError, load_system, parse_system
 
 M, C, K, X0, V0 = 2.0, 0.5, 8.0, 0.1, 0.0   # toy defaults (tests/fmi/toy_mass.py, toy_spring.py)
 # The pure-Python twin of the FMU's njit kernel (numba emits no fused multiply-adds

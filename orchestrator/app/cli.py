@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def _cmd_es_diagram(args) -> int:
-    from orchestrator.es_diagram import write_chapter3_figures
+    from drillcosim.analysis.es_diagram import write_chapter3_figures
     paths = write_chapter3_figures(Path(args.out))
     for p in paths:
         print(p)
@@ -15,22 +15,22 @@ def _cmd_es_diagram(args) -> int:
 
 
 def _cmd_demo(args) -> int:
-    from orchestrator.demo import run_demo
+    from drillcosim.app.demo import run_demo
     run_demo(Path(args.out), progress=not args.quiet)
     return 0
 
 
 def _cmd_fmus_build(args) -> int:
-    from orchestrator.build import build_all
+    from drillcosim.cosim.build import build_all
     for p in build_all(Path(args.out)):
         print(p)
     return 0
 
 
 def _cmd_run(args) -> int:
-    from orchestrator.master import simulate
-    from orchestrator.plots import plot_runs
-    from orchestrator.results import write_results
+    from drillcosim.cosim.master import simulate
+    from drillcosim.analysis.plots import plot_runs
+    from drillcosim.cosim.records import write_results
     result = simulate(args.system, progress=not args.quiet)
     out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
     paths = write_results(result, out)
@@ -47,8 +47,8 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from orchestrator.studies.builtin import resolve_spec
-    from orchestrator.studies.runner import run_study
+    from drillcosim.studies.builtin import resolve_spec
+    from drillcosim.studies.runner import run_study
     spec = resolve_spec(args.study, solver=args.solver)
     store = Path(args.store) if args.store else Path("results") / "studies" / spec.name
     counts = run_study(spec, store, scheduler=args.scheduler, n_workers=args.workers,
@@ -60,14 +60,14 @@ def _cmd_study(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from orchestrator.studies.plots import plot_store
+    from drillcosim.studies.plots import plot_store
     for p in plot_store(args.store, args.out):
         print(p)
     return 0
 
 
 def _cmd_report(args) -> int:
-    from orchestrator.studies.report import write_report
+    from drillcosim.studies.report import write_report
     print(write_report([Path(s) for s in args.stores], Path(args.out)))
     return 0
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.common.validation import ParameterError
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 _TOP_KEYS = {"start_time", "stop_time", "macro_step", "algorithm", "order", "outputs",

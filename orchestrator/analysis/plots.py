@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestrator.results import RunResult  # noqa: E402
+from drillcosim.cosim.records import RunResult  # noqa: E402
 
 
 def _torque_on_bit(v: dict) -> np.ndarray:

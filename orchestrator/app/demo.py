@@ -17,15 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.build import build_all
-from orchestrator.distributed import initial_model, simulate as simulate_monolithic
-from orchestrator.drillstring import system_description, write_system_file
-from orchestrator.es_diagram import write_chapter3_figures
-from orchestrator.master import simulate as cosimulate
-from orchestrator.nominal import T_END, T_START, run_kpis, stick_fraction
-from orchestrator.plots import plot_runs
-from orchestrator.presets import chapter5
-from orchestrator.results import write_results
+from drillcosim.cosim.build import build_all
+from drillcosim.solvers.chapter5 import initial_model, simulate as simulate_monolithic
+from drillcosim.systems.chapter5 import system_description, write_system_file
+from drillcosim.analysis.es_diagram import write_chapter3_figures
+from drillcosim.cosim.master import simulate as cosimulate
+from drillcosim.analysis.operating_point import T_END, T_START, run_kpis, stick_fraction
+from drillcosim.analysis.plots import plot_runs
+from drillcosim.presets import chapter5
+from drillcosim.cosim.records import write_results
 
 # What the thesis says at / around the nominal point (Sec. 5.4.1), beside each KPI.
 THESIS = {

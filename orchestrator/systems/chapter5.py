@@ -1,9 +1,9 @@
 """The chapter-5 drill string as a co-simulation system of the three FMUs.
 
-:func:`system_description` turns a :class:`~orchestrator.presets.SystemParams` into a
-system description (the TOML layout of :mod:`orchestrator.system`): the three
+:func:`system_description` turns a :class:`~drillcosim.presets.SystemParams` into a
+system description (the TOML layout of :mod:`drillcosim.cosim.system`): the three
 components with their parameters, the steady state of Appendix C.1 as initial state
-(plus the same BHA velocity perturbation as :func:`orchestrator.distributed.initial_model`),
+(plus the same BHA velocity perturbation as :func:`drillcosim.solvers.chapter5.initial_model`),
 the connections of the architecture's signal contract and the Gauss-Seidel order
 pipe -> bit-rock -> BHA of Algorithm 5.1.
 """
@@ -14,8 +14,8 @@ import json
 import math
 from pathlib import Path
 
-from orchestrator.presets import SystemParams
-from orchestrator.steady_state import steady_state
+from drillcosim.presets import SystemParams
+from drillcosim.solvers.steady_state import steady_state
 
 FMU_FILES = {"pipe": "DrillPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaAst.fmu"}
 
@@ -108,7 +108,7 @@ def _toml_value(v) -> str:
 
 
 def write_system_file(data: dict, path) -> Path:
-    """Write a system description dict as TOML (the format :func:`orchestrator.system.load_system` reads)."""
+    """Write a system description dict as TOML (the format :func:`drillcosim.cosim.system.load_system` reads)."""
     lines = [f"{k} = {_toml_value(data[k])}" for k in
              ("start_time", "stop_time", "macro_step", "algorithm", "order", "outputs")]
     lines.append("connections = [")

@@ -3,10 +3,10 @@ import math
 
 import pytest
 
-from fmus.bha_ast.params import BHAParams
-from fmus.bitrock.params import BitParams, BitRockParams, RockLayer
-from fmus.common.validation import ParameterError, check_range
-from fmus.drillpipe.params import DrillPipeParams
+from drillcosim.fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+from drillcosim.fmus.common.validation import ParameterError, check_range
+from drillcosim.fmus.drillpipe.params import DrillPipeParams
 
 
 def test_check_range_message_names_field_value_range():

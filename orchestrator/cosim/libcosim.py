@@ -5,7 +5,7 @@ is Jacobi: every macro step it calls doStep on all simulators in parallel (a thr
 pool), waits, and only then transfers each connection's output to its input.  Its
 initialization sets start values, enters initialization mode, transfers the
 connections (outputs in initialization mode), exits initialization mode and
-transfers once more, as :mod:`orchestrator.master` does.  So libcosim reproduces
+transfers once more, as :mod:`drillcosim.cosim.master` does.  So libcosim reproduces
 the master's ``algorithm = "jacobi"``; it has no Gauss-Seidel fixed-step algorithm,
 and a Gauss-Seidel system is refused here rather than silently run as Jacobi.
 
@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.master import init_numba_in_host
-from orchestrator.results import RunResult
-from orchestrator.system import System, load_system
+from drillcosim.cosim.master import init_numba_in_host
+from drillcosim.cosim.records import RunResult
+from drillcosim.cosim.system import System, load_system
 
 
 def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING") -> RunResult:

@@ -3,8 +3,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.es_diagram import W_LEVELS, W_RANGE, chapter3_data, soft_to_hard, \
+from drillcosim.app.cli import main
+from drillcosim.analysis.es_diagram import W_LEVELS, W_RANGE, chapter3_data, soft_to_hard, \
     write_chapter3_figures
 
 STEMS = ("fig3_9_es_surface", "fig3_10_friction_lines", "fig3_11_constant_weight",

@@ -1,7 +1,7 @@
 """The co-simulation master: FMI 2.0 co-simulation FMUs driven through fmpy.
 
 Initialization (the same for both algorithms, and the same as libcosim's fixed-step
-algorithm, see orchestrator.libcosim_run):
+algorithm, see drillcosim.cosim.libcosim):
 
 1. instantiate every component (logging on, messages captured per component),
    setupExperiment(t0, t_end), set its parameters / input start values by name;
@@ -49,8 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.results import RunResult
-from orchestrator.system import System, load_system
+from drillcosim.cosim.records import RunResult
+from drillcosim.cosim.system import System, load_system
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _c_double = ctypes.c_double

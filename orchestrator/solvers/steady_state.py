@@ -20,11 +20,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fmus.bha_ast.params import BHAParams
-from fmus.bitrock.laws import bit_constants, homogeneous_law
-from fmus.bitrock.params import BitRockParams
-from fmus.common.validation import ParameterError, check_range
-from fmus.drillpipe.params import DrillPipeParams, RigInputs
+from drillcosim.fmus.bha_ast.params import BHAParams
+from drillcosim.fmus.bitrock.laws import bit_constants, homogeneous_law
+from drillcosim.fmus.bitrock.params import BitRockParams
+from drillcosim.fmus.common.validation import ParameterError, check_range
+from drillcosim.fmus.drillpipe.params import DrillPipeParams, RigInputs
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ class SteadyState:
     Phi_L0: float
 
     def bha_state(self) -> dict:
-        """Initial state of :class:`fmus.bha_ast.stepper.BHAStepper` at this steady state."""
+        """Initial state of :class:`drillcosim.fmus.bha_ast.stepper.BHAStepper` at this steady state."""
         return dict(U_b=0.0, Phi_b=0.0, V_b=self.V_0, Omega_b=self.Omega_0, U_L=self.U_L0,
                     V_L=self.V_0, W_f=self.W_f0, T_f=self.T_f0)
 

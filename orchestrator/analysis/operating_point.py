@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestrator.distributed import initial_model, simulate
-from orchestrator.kpis import KPIs, compute_kpis
-from orchestrator.presets import chapter5
-from orchestrator.results import RunResult
+from drillcosim.solvers.chapter5 import initial_model, simulate
+from drillcosim.analysis.kpis import KPIs, compute_kpis
+from drillcosim.presets import chapter5
+from drillcosim.cosim.records import RunResult
 
 T_END = 80.0    # s: chosen, the limit cycle of the nominal point is settled after ~20 s
 T_START = 40.0  # s: start of the averaging window (whole limit cycles of ~2.5-3 s)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fmus.bha_ast.stepper import BHAStepper
-from fmus.common.validation import ParameterError
-from orchestrator.presets import RPM, chapter5
-from orchestrator.steady_state import steady_state
+from drillcosim.fmus.bha_ast.stepper import BHAStepper
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.presets import RPM, chapter5
+from drillcosim.solvers.steady_state import steady_state
 
 EPS = np.finfo(float).eps
 GRID = [(H_0, rpm) for H_0 in (16.9e3, 56.6e3, 96.2e3) for rpm in (30.0, 120.0)]  # Sec. 5.4

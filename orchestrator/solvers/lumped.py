@@ -5,18 +5,18 @@ One njit loop steps, per time step dt (t^B = n dt, t^M = t^B + dt/2):
 
 1. the midpoint q^M = q^B + u^B dt/2 (B.36);
 2. the delay t_n and depth of cut d_n = U_b(t^M) - U_b(t^M - t_n) from the history of the
-   bit's midpoint states (2.7-2.8 / B.5-B.6, :func:`fmus.bitrock.delay.delay_step`);
+   bit's midpoint states (2.7-2.8 / B.5-B.6, :func:`drillcosim.fmus.bitrock.delay.delay_step`);
 3. the layer index k*, engagement Z_b and the interface law (4.8-4.20,
-   :func:`fmus.bitrock.formation.formation_law`; chapter 2 is one unbounded layer with the
+   :func:`drillcosim.fmus.bitrock.formation.formation_law`; chapter 2 is one unbounded layer with the
    flat-bit laws 2.6, 2.9-2.13);
 4. the lumped pipe's W_L, T_L at (t^M, q^M, u^B): the twist carried to this midpoint
-   with the interface speed at t^B (:mod:`fmus.drillpipe.lumped`);
+   with the interface speed at t^B (:mod:`drillcosim.fmus.drillpipe.lumped`);
 5. the Moreau step with the wear-flat and stabilizer laws solved together
-   (:mod:`fmus.bha_ast.spatial`).
+   (:mod:`drillcosim.fmus.bha_ast.spatial`).
 
-Steps 2-3 and 4 are the kernels of the bit-rock component (:mod:`fmus.bitrock.stepper`:
-midpoint sampling, :func:`~fmus.bitrock.stepper.delay_law`) and of the lumped pipe, step 5
-the lumped BHA's; the FMU composition (:mod:`orchestrator.lumped_system`) runs the same
+Steps 2-3 and 4 are the kernels of the bit-rock component (:mod:`drillcosim.fmus.bitrock.stepper`:
+midpoint sampling, :func:`~drillcosim.fmus.bitrock.stepper.delay_law`) and of the lumped pipe, step 5
+the lumped BHA's; the FMU composition (:mod:`drillcosim.systems.lumped`) runs the same
 operations in its Gauss-Seidel order pipe -> bit-rock -> BHA (steps 4, 2-3, 5, which do not
 depend on each other's results within a step), so the two agree bit for bit at macro step dt.
 
@@ -25,8 +25,8 @@ preallocated.  A run stops, keeping the results so far, on bit bounce (d_n < 0 b
 laws of 2.6 / 4.9 exclude), on a delay history too short, on a non-converged contact solve
 or on a non-finite state; the status and a message naming the time and the state are
 returned.  Backward rotation stops the run or is cut-free (``backward``, one of
-:data:`fmus.bitrock.stepper.BACKWARD_MODES`); the delay then uses the furthest angle
-reached (see :mod:`fmus.bitrock.delay`) and its lag is recorded.
+:data:`drillcosim.fmus.bitrock.stepper.BACKWARD_MODES`); the delay then uses the furthest angle
+reached (see :mod:`drillcosim.fmus.bitrock.delay`) and its lag is recorded.
 
 Weights.  W_s is the submerged weight of the whole string (LumpedPipeParams).  BM: all of
 it on the lumped mass.  AST: W_bs = W_s M_b / (M_a + M_b) (the same buoyancy factor,
@@ -47,19 +47,19 @@ import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
-from fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
-from fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
+from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
+from drillcosim.fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
                                   lumped_matrices)
-from fmus.bitrock.delay import delay_init, delay_step
-from fmus.bitrock.formation import Formation
-from fmus.bitrock.laws import bit_constants
-from fmus.bitrock.profile import profile_for
-from fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law, in_bounce
-from fmus.common.substeps import whole_steps
-from fmus.common.validation import ParameterError, check_choice, check_range
-from fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
-from orchestrator.dimensionless import table_2_1, table_b_1
-from orchestrator.presets import SystemParams
+from drillcosim.fmus.bitrock.delay import delay_init, delay_step
+from drillcosim.fmus.bitrock.formation import Formation
+from drillcosim.fmus.bitrock.laws import bit_constants
+from drillcosim.fmus.bitrock.profile import profile_for
+from drillcosim.fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law, in_bounce
+from drillcosim.fmus.common.substeps import whole_steps
+from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
+from drillcosim.fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
+from drillcosim.analysis.dimensionless import table_2_1, table_b_1
+from drillcosim.presets import SystemParams
 
 DT = 2e-3
 """Default time step [s]: the chapter-2 cycle-averaged ROP and efficiency at 192 kN, 80 rpm
@@ -295,7 +295,7 @@ def nominal_state(s: SystemParams) -> Nominal:
 
 @dataclass(frozen=True)
 class InitialState:
-    """Initial state of a run (module doc): q, u as in :mod:`fmus.bha_ast.spatial`, the
+    """Initial state of a run (module doc): q, u as in :mod:`drillcosim.fmus.bha_ast.spatial`, the
     contact forces lam (the first guess of the first contact solve) and the pipe twist."""
 
     q: np.ndarray
@@ -382,7 +382,7 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     behind the furthest angle reached), which the laws 2.6 / 4.9 exclude: "stop" the run
     with status BACKWARD, or "no_cut": no cutting force and torque while the blades are
     behind the cut front (as the transport model of chapter 5 does), the wear-flat laws
-    unchanged; d_n is then the frozen value of the delay model (fmus.bitrock.delay).
+    unchanged; d_n is then the frozen value of the delay model (drillcosim.fmus.bitrock.delay).
     """
     if s.bitrock.doc_model != "delay":
         raise ParameterError(f"BitRockParams.doc_model = {s.bitrock.doc_model!r}: the lumped "

@@ -2,7 +2,7 @@
 (4.39-4.46, B.40), and the first harmonic of the axial bit velocity (Sec. 4.3.2.1).
 
 Chapter 2 averages over whole torsional limit cycles.  The wear-flat torque T_f = -lambda_t
-and the stabilizer torque are separate multipliers of the solver (fmus.bha_ast.spatial),
+and the stabilizer torque are separate multipliers of the solver (drillcosim.fmus.bha_ast.spatial),
 so <T_f> is the wear-flat torque alone (while both stick, their split is the solver's,
 not unique).  The thesis estimated <T_f> from the axial reaction of the bit's contacts,
 <T_f> ~ (a mu xi / 2) <W_f + lambda_Tba> (Sec. 2.3.1, law 2.12 in slip, lambda_Tba the
@@ -21,9 +21,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from fmus.bitrock.laws import bit_constants
-from fmus.common.validation import ParameterError
-from orchestrator.lumped import LAYER_SUMS, LumpedResult
+from drillcosim.fmus.bitrock.laws import bit_constants
+from drillcosim.fmus.common.validation import ParameterError
+from drillcosim.solvers.lumped import LAYER_SUMS, LumpedResult
 
 _J = {name: j for j, name in enumerate(LAYER_SUMS)}
 

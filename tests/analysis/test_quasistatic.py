@@ -4,10 +4,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from fmus.bitrock.laws import two_layer_law
-from fmus.bitrock.params import BitParams, RockLayer
-from fmus.bitrock.quasistatic import Transition
-from fmus.common.validation import ParameterError
+from drillcosim.fmus.bitrock.laws import two_layer_law
+from drillcosim.fmus.bitrock.params import BitParams, RockLayer
+from drillcosim.analysis.quasistatic import Transition
+from drillcosim.fmus.common.validation import ParameterError
 
 BIT = BitParams()  # Table B.2 + 3.1
 SOFT = RockLayer(epsilon=100e6, sigma=100e6, mu=0.5)

@@ -4,7 +4,7 @@ Soft-to-hard transition with the bit and layers of Table 3.1 (soft/hard eps 100/
 sigma 100/200 MPa, mu 0.5/1.0, a = 10.8 cm, b = 22.2 cm, so u runs over [0, b/a = 2.056]).
 Chapter 3 prints neither n, zeta nor the wear-flat length: they are Table B.2's
 (n = 6, zeta = 0.625, l_n = 1.2 mm, combined length l = n l_n = 7.2 mm), see
-:func:`orchestrator.presets.chapter3_layers`.
+:func:`drillcosim.presets.chapter3_layers`.
 
 Weights: the text gives no values.  Quasi-stationary drilling needs W above the wear-flat
 force a l sigma, largest in the hard layer: a l sigma_hard = 155.5 kN (77.8 kN in the soft
@@ -26,8 +26,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter  # noqa: E402
 
-from fmus.bitrock.quasistatic import Transition  # noqa: E402
-from orchestrator.presets import chapter3_layers  # noqa: E402
+from drillcosim.analysis.quasistatic import Transition  # noqa: E402
+from drillcosim.presets import chapter3_layers  # noqa: E402
 
 # chosen: above a l sigma_hard = 155.5 kN (d > 0), up to where eta approaches 1 in soft rock
 W_RANGE = (170e3, 500e3)

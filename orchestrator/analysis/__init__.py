@@ -1,0 +1,1 @@
+"""Analysis of runs: KPIs, dimensionless groups, the chapter-3 E-S analysis, plots."""

@@ -1,0 +1,1 @@
+"""The application: the drillcosim command line and the demo (the main job)."""

@@ -1,0 +1,1 @@
+"""Co-simulation: system files, the master, FMU builds, other masters (libcosim), records."""

@@ -1,0 +1,1 @@
+"""Monolithic solvers: the components' kernels stepped in one loop (the co-simulation's oracle)."""

@@ -1,0 +1,1 @@
+"""Each chapter's composition as a co-simulation system description (system files)."""
