@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from typing import Any
 
 
@@ -55,6 +56,11 @@ def check_choice(name: str, value: Any, choices) -> Any:
     return value
 
 
+def _is_number(value) -> bool:
+    """A real number (int, float or a numpy scalar of either), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def param(default, unit: str, source: str, lo=None, hi=None, lo_open=False, hi_open=False,
           choices=None, allow_inf=False, doc: str = ""):
     """A dataclass field carrying unit, source of the default and the allowed range."""
@@ -80,9 +86,15 @@ class Validated:
             value = getattr(self, f.name)
             if m.get("choices") is not None:
                 check_choice(f"{prefix}.{f.name}", value, m["choices"])
-            elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            elif _is_number(f.default):
+                if not _is_number(value):     # float() would accept "1e3"
+                    rng = _fmt_range(m["lo"], m["hi"], m["lo_open"], m["hi_open"])
+                    raise ParameterError(f"{prefix}.{f.name} = {value!r} is not a number; "
+                                         f"allowed range {rng}")
                 check_range(f"{prefix}.{f.name}", value, m["lo"], m["hi"], m["lo_open"],
                             m["hi_open"], m["allow_inf"])
+                if isinstance(f.default, int) and value != int(value):
+                    raise ParameterError(f"{prefix}.{f.name} = {value!r} is not a whole number")
         self._check()
 
     def _check(self) -> None:

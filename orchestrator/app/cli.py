@@ -54,9 +54,9 @@ def _cmd_study(args) -> int:
     counts = run_study(spec, store, scheduler=args.scheduler, n_workers=args.workers,
                        progress=not args.quiet)
     print(f"{spec.name}: {counts['total']} runs ({counts['done_before']} stored before, "
-          f"{counts['ran']} run now, {counts['failed']} not valid) in {counts['wall_s']:.1f} s "
-          f"-> {store}")
-    return 0
+          f"{counts['ran']} run now, {counts['failed']} failed, {counts['invalid']} not valid) "
+          f"in {counts['wall_s']:.1f} s -> {store}")
+    return 1 if counts["failed"] else 0
 
 
 def _cmd_plot(args) -> int:
@@ -103,7 +103,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_es_diagram)
 
     p = sub.add_parser("study", help="run a parameter study (built-in name or TOML spec) "
-                       "on Dask; resumes from its store")
+                       "on Dask; resumes from its store",
+                       description="Run the study's runs missing from its store on Dask. "
+                       "Exit status 1 if any run of the study failed (raised, stopped before "
+                       "t_end, or could not be computed; those not stored are retried on the "
+                       "next start), else 0. Runs that complete but leave the laws' validity "
+                       "(bit bounce, backward rotation) are reported as not valid and do not "
+                       "change the exit status.")
     p.add_argument("study", help="built-in study name or TOML spec file")
     p.add_argument("--store", default=None, help="results store (default results/studies/<name>)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler "

@@ -5,15 +5,18 @@ random numbers; the initial perturbations are fixed by the solvers), returning t
 store row and the kept time series.  :func:`run_study` submits the runs missing from
 the store to a Dask cluster (a LocalCluster by default, or the scheduler at
 ``scheduler``) and writes each result as it arrives, so a study killed at any moment
-restarts where it stopped.
+restarts where it stopped; a task lost with its worker is recomputed by Dask, and one
+that cannot be computed is counted as failed and left out of the store, so the next
+start retries it.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+import logging
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -155,6 +158,54 @@ def _client(scheduler: str | None, n_workers: int | None, processes: bool):
     return Client(cluster), cluster
 
 
+def _closed_comm(record: logging.LogRecord) -> bool:
+    """Whether a log record reports a connection closed under it (Dask's CommClosedError,
+    tornado's StreamClosedError, anywhere in the exception chain or in the message)."""
+    names = ("CommClosedError", "StreamClosedError")
+    err = record.exc_info[1] if record.exc_info else None
+    while err is not None:
+        if type(err).__name__ in names:
+            return True
+        err = err.__cause__ or err.__context__
+    text = record.getMessage()
+    return any(n in text for n in names) or "Stream is closed" in text
+
+
+_NOISY = ("distributed", "tornado", "asyncio")
+
+
+@contextlib.contextmanager
+def _quiet_closed_comms():
+    """Drop the closed-connection records of an orderly shutdown, and only those.
+
+    Closing the client and the cluster races with the connections they are closing
+    (heartbeats, the scheduler's report stream); Dask then logs CommClosedError
+    tracebacks although every result is stored.  Other records pass unchanged.
+    """
+    keep = logging.Filter()
+    keep.filter = lambda record: not _closed_comm(record)
+    # Dask configures handlers on several of its loggers (distributed.client has its own)
+    handlers = set(logging.root.handlers) | ({logging.lastResort} - {None})
+    for name, logger in logging.root.manager.loggerDict.items():
+        if isinstance(logger, logging.Logger) and name.split(".")[0] in _NOISY:
+            handlers.update(logger.handlers)
+    for h in handlers:
+        h.addFilter(keep)
+    try:
+        yield
+    finally:
+        for h in handlers:
+            h.removeFilter(keep)
+
+
+def _shutdown(client, cluster) -> None:
+    """Close the client, then the LocalCluster it was started with (if any), silently."""
+    with _quiet_closed_comms():
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def _build_fmus(store: Store) -> str:
     from drillcosim.cosim.build import build_all
 
@@ -162,6 +213,11 @@ def _build_fmus(store: Store) -> str:
     if not all((fmu_dir / f).exists() for f in ("DrillPipe.fmu", "BitRock.fmu", "BhaAst.fmu")):
         build_all(fmu_dir)
     return str(fmu_dir)
+
+
+def _failed(row: dict) -> bool:
+    """A run that did not complete: it raised (status "error") or stopped early."""
+    return row.get("status") != "ok"
 
 
 def run_study(spec: StudySpec, store_path, scheduler: str | None = None,
@@ -172,20 +228,30 @@ def run_study(spec: StudySpec, store_path, scheduler: str | None = None,
     The cluster: ``client`` if given, else the scheduler at ``scheduler``, else a new
     LocalCluster of ``n_workers`` single-threaded workers (processes unless
     ``processes=False``).  Every run's row (and series) is written atomically as soon as
-    it returns.  Returns counts {"total", "done_before", "ran", "failed", "wall_s"}.
+    it returns.  Returns counts over the study's runs: "total", "done_before", "ran" (now),
+    "failed" (runs that raised or stopped early, stored before or now, plus runs whose
+    task could not be computed, e.g. its workers kept dying: those are not stored and
+    are retried on the next start), "invalid" (stored runs not valid: failed, bit bounce,
+    backward rotation) and "wall_s".
     """
     store = Store(store_path)
     store.write_spec(spec)
     fmu_dir = _build_fmus(store) if spec.solver == "cosim" else None
     tasks = spec.tasks(fmu_dir)
-    done = store.keys()
+    keys = {t.key for t in tasks}
+    done = store.keys() & keys
     pending, seen = [], set(done)
     for t in tasks:
         if t.key not in seen:
             seen.add(t.key)
             pending.append(t)
-    counts = dict(total=len({t.key for t in tasks}), done_before=len(done & {t.key for t in tasks}),
-                  ran=0, failed=0, wall_s=0.0)
+    before = store.read_runs()
+    if not before.empty:
+        before = before[before["key"].isin(done)]
+    counts = dict(total=len(keys), done_before=len(done), ran=0,
+                  failed=int((before["status"] != "ok").sum()) if len(before) else 0,
+                  invalid=int((~before["valid"].astype(bool)).sum()) if len(before) else 0,
+                  wall_s=0.0)
     if not pending:
         return counts
     from dask.distributed import as_completed
@@ -199,17 +265,22 @@ def run_study(spec: StudySpec, store_path, scheduler: str | None = None,
         futures = [client.submit(execute, t, key=f"run-{t.key}", pure=True) for t in pending]
         bar = tqdm(total=counts["total"], initial=counts["done_before"], unit="run",
                    desc=spec.name, disable=not progress)
-        for fut, (row, series) in as_completed(futures, with_results=True):
-            store.write_run(row, series)
-            counts["ran"] += 1
-            counts["failed"] += not row["valid"]
+        for fut in as_completed(futures):
+            try:
+                row, series = fut.result()
+            except Exception as err:      # not computed (e.g. KilledWorker): retried next start
+                counts["failed"] += 1
+                bar.write(f"{spec.name}: run {fut.key} not computed: {type(err).__name__}: {err}")
+            else:
+                store.write_run(row, series)
+                counts["ran"] += 1
+                counts["failed"] += _failed(row)
+                counts["invalid"] += not row["valid"]
             bar.update(1)
             fut.release()
         bar.close()
     finally:
         if created:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            _shutdown(client, cluster)
     counts["wall_s"] = time.perf_counter() - t0
     return counts

@@ -151,7 +151,11 @@ class StudySpec:
         out = []
         for i, point in enumerate(self.points()):
             values = {**self.fixed, **point}
-            system, settings = build_point(self.family, values, self.run)
+            try:
+                system, settings = build_point(self.family, values, self.run)
+            except ParameterError as err:
+                given = ", ".join(f"{k} = {v!r}" for k, v in point.items()) or "fixed values"
+                raise ParameterError(f"grid point {i} ({given}): {err}") from None
             every = self.series_every if self.keeps_series(point) else None
             out.append(RunTask(self.family, self.solver, system, settings, self.kpis, every,
                                point, i, fmu_dir))
@@ -294,28 +298,56 @@ def _axis(where: str, name: str, values) -> list:
     return list(values)
 
 
+def _table(where: str, value, default=None) -> dict:
+    """``value`` if it is a table (dict) with string keys, ``default`` (or {}) if absent."""
+    if value is None:
+        return {} if default is None else default
+    if not isinstance(value, dict):
+        raise ParameterError(f"{where} = {value!r}: give a table (name = value pairs)")
+    for k in value:
+        if not isinstance(k, str) or not k:
+            raise ParameterError(f"{where}: key {k!r} is not a parameter name")
+    return value
+
+
+def _text(where: str, value, default: str) -> str:
+    if value is None:
+        return default
+    if not isinstance(value, str):
+        raise ParameterError(f"{where} = {value!r}: give a string")
+    return value
+
+
 def parse_spec(data: dict, source: str = "<dict>") -> StudySpec:
     """Validate study data (see the module doc); every grid point is built and checked."""
+    data = _table(source, data)
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise ParameterError(f"{sorted(unknown)[0]}: unknown key in {source}; "
                              f"allowed: {sorted(_TOP_KEYS)}")
-    name = data.get("name") or Path(source).stem
+    name = _text("name", data.get("name"), "") or Path(source).stem
     family = check_choice("family", data.get("family"), FAMILIES)
     solver = check_choice("solver", data.get("solver", "monolithic"), SOLVERS)
     if solver == "cosim" and family != "chapter5":
         raise ParameterError(f"solver = 'cosim' is available for family 'chapter5' only, "
                              f"not {family!r}")
-    kpis = tuple(data.get("kpis") or KPI_NAMES[family])
-    for k in kpis:
-        check_choice("kpis", k, KPI_NAMES[family])
-    grid = data.get("grid", {})
+    kpis = data.get("kpis") or KPI_NAMES[family]
+    if not isinstance(kpis, (list, tuple)):
+        raise ParameterError(f"kpis = {kpis!r}: give a list of names from "
+                             f"{list(KPI_NAMES[family])}")
+    kpis = tuple(check_choice("kpis", k, KPI_NAMES[family]) for k in kpis)
+    grid = _table("grid", data.get("grid"))
     bad = set(grid) - {"product", "zip"}
     if bad:
         raise ParameterError(f"grid.{sorted(bad)[0]}: unknown grid key; use grid.product and grid.zip")
-    product = {k: _axis("grid.product", k, v) for k, v in grid.get("product", {}).items()}
+    product = {k: _axis("grid.product", k, v)
+               for k, v in _table("grid.product", grid.get("product")).items()}
+    zip_groups = grid.get("zip", [])
+    if not isinstance(zip_groups, list):
+        raise ParameterError(f"grid.zip = {zip_groups!r}: give a list of tables ([[grid.zip]])")
     zips = []
-    for i, z in enumerate(grid.get("zip", [])):
+    for i, z in enumerate(zip_groups):
+        z = _table(f"grid.zip[{i}]", z, default={})
         if not z:
             raise ParameterError(f"grid.zip[{i}] is empty; give at least one axis")
         z = {k: _axis(f"grid.zip[{i}]", k, v) for k, v in z.items()}
@@ -328,15 +360,23 @@ def parse_spec(data: dict, source: str = "<dict>") -> StudySpec:
     dup = {a for a in axes if axes.count(a) > 1}
     if dup:
         raise ParameterError(f"grid.{sorted(dup)[0]} appears on more than one axis")
-    series = data.get("series") or {}
+    series = _table("series", data.get("series") or None)
     every = series.get("every")
     if every is not None:
-        check_range("series.every", every, 0.0, lo_open=True)
+        every = check_range("series.every", every, 0.0, lo_open=True)
+    where = series.get("where", [])
+    if not isinstance(where, list):
+        raise ParameterError(f"series.where = {where!r}: give a list of tables")
+    where = tuple(_table(f"series.where[{i}]", w, default={}) for i, w in enumerate(where))
+    keep_all = series.get("all", False)
+    if not isinstance(keep_all, bool):
+        raise ParameterError(f"series.all = {keep_all!r}: give true or false")
     spec = StudySpec(name=name, family=family, solver=solver,
-                     description=data.get("description", ""), fixed=dict(data.get("fixed", {})),
-                     run=dict(data.get("run", {})), product=product, zips=tuple(zips), kpis=kpis,
-                     series_every=every, series_where=tuple(series.get("where", ())),
-                     series_all=bool(series.get("all", False)))
+                     description=_text("description", data.get("description"), ""),
+                     fixed=dict(_table("fixed", data.get("fixed"))),
+                     run=dict(_table("run", data.get("run"))), product=product,
+                     zips=tuple(zips), kpis=kpis, series_every=every, series_where=where,
+                     series_all=keep_all)
     spec.tasks()   # build and check every point before any run starts
     return spec
 

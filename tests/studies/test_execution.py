@@ -14,42 +14,6 @@ from drillcosim.studies.runner import run_study
 from drillcosim.studies.spec import parse_spec
 from drillcosim.studies.store import Store
 
-# 24 chapter-5 runs of 80 s (~0.06 s each): long enough to kill the study mid-way.
-TOML = """
-name = "resume"
-family = "chapter5"
-kpis = ["rop", "efficiency", "contact_ratio", "toi_ratio", "stick_fraction"]
-[fixed]
-H_0 = 56.6e3
-[grid.product]
-model = ["BM", "AST"]
-rpm = [60.0, 120.0]
-[[grid.zip]]
-L = [700.0, 1000.0, 1500.0]
-rock = [120e6, 90e6, 72e6]
-[[grid.zip]]
-"bha.K_b" = [1522.5e3, 1979.2e3]
-"tag.design" = ["standard", "stiff"]
-[series]
-every = 0.05
-where = [{ L = 700.0, rpm = 60.0 }]
-"""
-COLUMNS = ["key", "status", "valid", "bounce_steps", "rop", "efficiency", "contact_ratio",
-           "toi_ratio", "stick_fraction", "params"]
-
-
-@pytest.fixture(scope="module")
-def spec_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("spec") / "resume.toml"
-    path.write_text(TOML)
-    return path
-
-
-@pytest.fixture(scope="module")
-def spec(spec_file):
-    from drillcosim.studies.spec import load_spec
-    return load_spec(spec_file)
-
 
 def _run_with(spec, store, n_workers):
     with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
@@ -57,25 +21,13 @@ def _run_with(spec, store, n_workers):
         return run_study(spec, store, client=client, progress=False)
 
 
-@pytest.fixture(scope="module")
-def reference(spec, tmp_path_factory):
-    store = tmp_path_factory.mktemp("ref")
-    counts = _run_with(spec, store, 2)
-    assert counts["ran"] == counts["total"] == 24
-    return Store(store).read_runs()[COLUMNS].sort_values("key", ignore_index=True)
-
-
-def _table(store):
-    return Store(store).read_runs()[COLUMNS].sort_values("key", ignore_index=True)
-
-
-def test_one_and_two_workers_give_identical_results(spec, reference, tmp_path):
+def test_one_and_two_workers_give_identical_results(spec, reference, table, tmp_path):
     _run_with(spec, tmp_path, 1)
-    pd.testing.assert_frame_equal(_table(tmp_path), reference, check_exact=True)
+    pd.testing.assert_frame_equal(table(tmp_path), reference, check_exact=True)
 
 
 def test_killed_study_resumes_without_redoing_or_losing_runs(spec, spec_file, reference,
-                                                             tmp_path):
+                                                             table, tmp_path):
     store = tmp_path / "store"
     cmd = [sys.executable, "-m", "drillcosim.app.cli", "study", str(spec_file), "--store",
            str(store), "--workers", "1", "--quiet"]
@@ -96,9 +48,9 @@ def test_killed_study_resumes_without_redoing_or_losing_runs(spec, spec_file, re
     counts = _run_with(spec, store, 1)
     assert counts["done_before"] == n_killed
     assert counts["ran"] == 24 - n_killed
-    table = _table(store)
-    assert table["key"].is_unique and len(table) == 24
-    pd.testing.assert_frame_equal(table, reference, check_exact=True)
+    runs = table(store)
+    assert runs["key"].is_unique and len(runs) == 24
+    pd.testing.assert_frame_equal(runs, reference, check_exact=True)
     kept = [t.key for t in spec.tasks() if t.series_every is not None]
     assert len(kept) == 4 and all(Store(store).series(k) is not None for k in kept)
     assert not list(store.rglob(".tmp-*"))
@@ -108,9 +60,10 @@ def test_rerun_of_a_complete_study_runs_nothing(spec, tmp_path):
     store = Store(tmp_path)
     store.write_spec(spec)
     for task in spec.tasks():    # rows present: nothing is submitted, no cluster is started
-        store.write_run({"key": task.key, "index": task.index, "point": "{}", "valid": True})
+        store.write_run({"key": task.key, "index": task.index, "point": "{}", "status": "ok",
+                         "valid": True})
     counts = run_study(spec, tmp_path, scheduler="tcp://127.0.0.1:1", progress=False)
-    assert counts == dict(total=24, done_before=24, ran=0, failed=0, wall_s=0.0)
+    assert counts == dict(total=24, done_before=24, ran=0, failed=0, invalid=0, wall_s=0.0)
 
 
 COSIM_TOML = """

@@ -1,7 +1,8 @@
 """Reduced versions of the built-in studies (coarse grids) run through the study runner on
 an in-process cluster and show the thesis's qualitative trends; figures and report follow.
 
-The full studies are benchmarks: ``drillcosim study NAME`` (tests marked slow run them)."""
+The full studies are not tests: ``drillcosim study NAME`` runs them (bench/bench_studies.py
+times one)."""
 import numpy as np
 import pytest
 from dask.distributed import Client, LocalCluster
