@@ -1,4 +1,4 @@
-"""Calibration map of the unprinted chapter-5 values k_a = k_t and mu (parameters.md).
+"""Calibration map of the unprinted chapter-5 values k_a = k_t and mu (docs/parameters.md, chapter 5).
 
 For the nominal BM case (H_0 = 56.6 kN, 60 rpm, L = 1000 m, eps = sigma = 120 MPa) it
 classifies the response over a grid of damping k_a = k_t and wear-flat friction mu:

@@ -1,4 +1,4 @@
-"""Named parameter sets of chapters 2-5, as reconstructed in shared/spec/parameters.md.
+"""Named parameter sets of chapters 2-5, as reconstructed in docs/parameters.md.
 
 Each preset returns a :class:`SystemParams`; vary it with ``dataclasses.replace``.
 Values not printed in the thesis are marked "chosen" at their definition, with the reason.
@@ -49,7 +49,7 @@ def _lumped_bha(model: str) -> BHAParams:
 
 def chapter2(model: str = "AST", W_0: float = 192e3, rpm: float = 80.0,
              Theta_deg: float = 0.0, Delta: float = 0.0) -> SystemParams:
-    """Chapter 2 (deviated wells), Table 2.1 reproduced (parameters.md).
+    """Chapter 2 (deviated wells), Table 2.1 reproduced (docs/parameters.md, chapter 2).
 
     epsilon = sigma = 200 MPa (from L* and lambda of Table 2.1).  The chapter-2 laws
     (2.6, 2.12) carry no profile integrals: W_c = n a eps zeta d_n, so the bit is the
@@ -83,7 +83,7 @@ def chapter4(model: str = "AST", H_over_b: float = 1.0, H_0: float = 440e3, rpm:
     """Chapter 4 (interbedded), Table 4.1 soft/hard layers alternating, thickness H = H_over_b * b.
 
     Bit height: Table 4.1 prints 22.2 cm, but Table B.1 (psi_bar, beta_nom) is only
-    consistent with a_z = b/a ~ 0.2, i.e. b = 22.2 mm (parameters.md): b = 0.0222 m here.
+    consistent with a_z = b/a ~ 0.2, i.e. b = 22.2 mm (docs/parameters.md, chapter 4): b = 0.0222 m here.
     """
     bit = BitParams(n=6, zeta=0.625, l_n=1.2e-3, a=0.108, b=0.0222, profile="parabolic")
     H = H_over_b * bit.b

@@ -21,9 +21,9 @@ class StabilizerParams(Validated):
                          lo=0.0, hi=math.pi / 2)
     Delta: float = param(0.0, "-", "Sec. 2.3: Delta in {0, 1}", lo=0.0, hi=1.0)
     mu_w: float = param(0.3, "-", "chosen: typical steel/rock wall friction (not printed)", lo=0.0)
-    R: float = param(0.0829, "m", "parameters.md: chi = 2 zeta R / a = 0.96 (Table 2.1)",
+    R: float = param(0.0829, "m", "docs/parameters.md, chapter 2: chi = 2 zeta R / a = 0.96 (Table 2.1)",
                      lo=0.0, lo_open=True)
-    B_F: float = param(0.85, "-", "parameters.md: buoyancy factor for mud ~ 1200 kg/m3",
+    B_F: float = param(0.85, "-", "docs/parameters.md, chapter 2: chosen, mud of 1200 kg/m3 (2.20)",
                        lo=0.0, hi=1.0)
     M_BHA: float = param(_M_BHA, "kg", "Table B.3: M_hp + M_b = 21.08 t, the BHA resting on the "
                          "wall in (2.19); the lumped drill pipe is not part of it",

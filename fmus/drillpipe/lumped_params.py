@@ -22,5 +22,5 @@ class LumpedPipeParams(Validated):
 
     C_p: float = param(_C_P, "N m/rad", "Table B.3: G J_p / L_p = 831.87", lo=0.0, lo_open=True)
     D: float = param(1035.0, "N s/m", "Table B.3 (axial damping, lumped models)", lo=0.0)
-    W_s: float = param(601e3, "N", "parameters.md: H_0 370-440 kN pairs with W_0 161-231 kN "
-                       "(Sec. 2.3), so W_s = H_0 + W_0 ~ 601 kN", lo=0.0, lo_open=True)
+    W_s: float = param(601e3, "N", "docs/parameters.md, chapter 2: B_F M_tot g with "
+                       "B_F = 0.85 (chosen: mud of 1200 kg/m3)", lo=0.0, lo_open=True)

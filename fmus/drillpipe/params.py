@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from ..common.validation import Validated, param
 
 
-# k_a, k_t (and the rock's mu) are not printed for chapter 5 (parameters.md).  Chosen by
+# k_a, k_t (and the rock's mu) are not printed for chapter 5 (docs/parameters.md, chapter 5).  Chosen by
 # bench/calibrate_chapter5.py: at the nominal point (H_0 = 56.6 kN, 60 rpm, L = 1000 m,
 # eps = sigma = 120 MPa) the BM model shows the axial stick-slip limit cycle of Fig. 5.7
 # without bit bounce for k_a = k_t >= 0.35 1/s with mu >= 0.8 (and k >= 0.7 with

@@ -33,7 +33,7 @@ def table_2_1(s) -> dict:
     """Table 2.1 from a chapter-2 system (homogeneous rock, flat-bit laws 2.6 and 2.12).
 
     lambda is n a^2 sigma l_n / (2 zeta C_p): the table's formula omits n, but its value
-    16.15 needs it (parameters.md).  L* in metres.
+    16.15 needs it (docs/parameters.md, chapter 2).  L* in metres.
     """
     bit, rock = s.bitrock.bit, s.bitrock.layers[0]
     C_p = s.pipe.C_p

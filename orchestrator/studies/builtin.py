@@ -23,7 +23,7 @@ BUILTIN = {
         name="ch2_operating", family="chapter2",
         description="Figs. 2.8-2.10: ROP and drilling efficiency against W_0 and Omega_0 in "
                     "wells inclined by Theta = 0, 45, 90 deg, BM and AST with Delta = 0 and 1.",
-        # W_0 161-231 kN: the range Sec. 2.3 pairs with H_0 370-440 kN (parameters.md);
+        # W_0 161-231 kN: the range Sec. 2.3 pairs with H_0 370-440 kN (docs/parameters.md, chapter 2);
         # 50-120 rpm: the speeds of Figs. 2.12-2.13 (chosen: the axes are not printed).
         grid=dict(product={"Theta_deg": [0.0, 45.0, 90.0],
                            "W_0": [w * kN for w in range(161, 232, 10)],

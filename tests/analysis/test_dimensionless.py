@@ -1,4 +1,4 @@
-"""Tables 2.1 and B.1 reproduced from the SI presets (parameters.md)."""
+"""Tables 2.1 and B.1 reproduced from the SI presets (docs/parameters.md, chapters 2 and 4)."""
 from decimal import Decimal
 
 import pytest

@@ -20,7 +20,7 @@ def kpis(**kw):
 
 def test_chapter2_nominal_point_matches_the_thesis():
     """Sec. 2.3.3, W_0 = 192 kN, 80 rpm, vertical: BM 3.94e-3 m/s and 0.28, AST 6.08e-3 m/s
-    and 0.37.  Untuned parameters (parameters.md); 5% on ROP, 0.02 on efficiency (the
+    and 0.37.  Untuned parameters (docs/parameters.md, chapter 2); 5% on ROP, 0.02 on efficiency (the
     acceptance tolerances the issue sets for this comparison)."""
     bm, ast = kpis(model="BM"), kpis(model="AST")
     print("\n" + thesis_comparison([("BM ROP [m/s]", bm.rop, 3.94e-3), ("BM efficiency", bm.efficiency, 0.28),
