@@ -52,7 +52,6 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
 from drillcosim.presets import PRESETS, SystemParams

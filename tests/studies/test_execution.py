@@ -7,7 +7,6 @@ import sys
 import time
 
 import pandas as pd
-import pytest
 from dask.distributed import Client, LocalCluster
 
 from drillcosim.studies.runner import run_study
