@@ -1,56 +1,23 @@
-"""FMI 2.0 co-simulation slave plumbing shared by the three components.
+"""FMI 2.0 co-simulation slave plumbing shared by the components (pythonfmu 0.7).
 
-A component's slave class derives from :class:`SteppedSlave`, lists its interface
-as a tuple of :class:`Var` and builds its stepper in :meth:`SteppedSlave.make_stepper`;
-everything else (registration, FMI calls, failures) is done here once::
+A component's slave derives from :class:`SteppedSlave`, lists its interface as a tuple of
+:class:`Var` and builds its stepper (contract: :class:`Stepper`) in ``make_stepper`` at
+exitInitializationMode; registration, value exchange and every FMI call's answer are here.
 
-    class Pipe(SteppedSlave):
-        description = "Drill pipe, wave PDEs (5.2)-(5.4)"
-        variables = (*parameter_vars(DrillPipeParams),
-                     Var.input("V_L", 0.0, "m/s", "axial velocity at the pipe-BHA interface"),
-                     Var.output("W_L", 0.0, "N", "axial force at the interface"))
-
-        def make_stepper(self, params):
-            return PipeStepper(build_params(DrillPipeParams, params))
-
-The stepper contract (duck-typed, see :class:`Stepper`), array-based so that a
-doStep costs one Python call into the component's kernels and no per-value work:
-
-- ``inputs`` / ``outputs``: the names of the component's inputs and outputs, in the
-  order of the slave's ``variables`` (checked when the stepper is built, so an adapter
-  cannot read a signal at the wrong place).
-- ``step(t, dt, u) -> (ok, message)`` advances from ``t`` to ``t + dt`` with the inputs
-  ``u`` held over the step: a float64 array in ``inputs`` order (Integer and Boolean
-  inputs as whole floats), owned by the slave.  Sub-stepping inside ``dt`` is the
-  stepper's business.  ``ok = False`` is a step it could not take (the slave answers
-  fmi2Discard and logs ``message``); an exception is a broken component.
-- ``y``: a float64 array of every output in ``outputs`` order (Integer and Boolean
-  outputs as whole floats), allocated once and kept current by the stepper from
-  construction on; the slave reads it in place.  Outputs only change in
-  exitInitializationMode and doStep (no direct feedthrough).
-
-FMI lifecycle as mapped here:
-
-- ``__init__`` only registers variables and the input / output vectors at their start
-  values (pythonfmu instantiates the class at build time to read start values, and
-  again on fmi2Instantiate / fmi2Reset): no grids, no numba compilation.  fmi2Reset
-  creates a fresh Python object, so a reset slave is exactly a new one.
-- ``exit_initialization_mode`` calls ``make_stepper`` with the parameter values (the
-  place to allocate grids and warm numba), checks the stepper's ``inputs``, ``outputs``
-  and ``y`` against the variables, then serves the outputs from ``y``.
-- ``do_step`` passes the input vector, checks the result and that every output is
-  finite; nothing is clamped or hidden.  A failed step logs one message naming
-  component, time and cause; ``False`` becomes fmi2Discard.  An exception is logged
-  the same way and re-raised; pythonfmu 0.7 reports every Python exception as
-  fmi2Fatal (its C++ layer has no fmi2Error path for Python errors).
-- Value references follow registration order, i.e. the order of ``variables``;
-  masters resolve variables by name.  All state lives on the instance (no
-  module-level mutable state), so several instances can share one process.
+The answers follow the FMI 2.0 co-simulation state machine (sec. 4.2.4) as far as
+pythonfmu 0.7 lets Python answer: a returned call is fmi2OK, ``do_step`` returning False
+is fmi2Discard, and an exception is fmi2Fatal after which pythonfmu drops the instance's
+references (see :meth:`SteppedSlave._raise_fatal`); there is no fmi2Error.  So a call the
+standard refuses (wrong state, wrong variable, off-time step, saved state) is logged with
+status fmi2Error, not applied, and puts the instance in the error state, where each doStep
+is an fmi2Discard naming that error, until fmi2Reset.
 """
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import math
+import weakref
 from typing import Any, ClassVar, Mapping, Protocol
 
 import numpy as np
@@ -159,7 +126,17 @@ def build_params(params_cls, values: Mapping[str, Any], prefix: str = ""):
 
 
 class Stepper(Protocol):
-    """What :class:`SteppedSlave` needs from a component's stepper (module doc)."""
+    """What :class:`SteppedSlave` needs from a component's stepper, array-based so that a
+    doStep is one Python call into the component's kernels:
+
+    - ``inputs`` / ``outputs``: signal names in the order of the slave's ``variables``
+      (checked when the stepper is built);
+    - ``step(t, dt, u) -> (ok, message)`` advances from ``t`` to ``t + dt`` with ``u``
+      (float64, ``inputs`` order, Integer and Boolean as whole floats, always finite)
+      held; ``ok = False`` is a step it could not take; an exception a broken component;
+    - ``y``: float64 array of the outputs in ``outputs`` order, kept current from
+      construction on and read in place by the slave.
+    """
 
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
@@ -181,12 +158,60 @@ def _fmi_text(message: str) -> str:
     return message.replace("%", "%%")
 
 
+def _non_finite(kind: str, names: tuple[str, ...], values: list[float]) -> str | None:
+    """None if every value is finite, else a cause naming the first culprit."""
+    # one sum is finite when every term is; only then look for the culprit (a sum of
+    # finite terms can also overflow)
+    if math.isfinite(sum(values)):
+        return None
+    bad = next((i for i, v in enumerate(values) if not math.isfinite(v)), None)
+    if bad is None:
+        return None
+    return f"{kind} {names[bad]} = {values[bad]!r} is not finite"
+
+
 _SOURCES = ("output", "input", "parameter")   # index = the source kind in the get/set tables
 _CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+_PLACEHOLDER = {"Real": math.nan, "Integer": 0, "Boolean": False, "String": ""}
+
+# States of FMI 2.0 sec. 4.2.4 ("step failed": a doStep the stepper refused).
+INSTANTIATED, INITIALIZATION, STEPPING, STEP_FAILED = ("instantiated", "initialization mode",
+                                                       "step complete", "step failed")
+TERMINATED, ERROR, FATAL = "terminated", "error", "fatal"
+_GETTABLE = (INITIALIZATION, STEPPING, STEP_FAILED, TERMINATED, ERROR)
+_PARAMETERS_SETTABLE = (INSTANTIATED, INITIALIZATION)
+_INPUTS_SETTABLE = (INSTANTIATED, INITIALIZATION, STEPPING)
+
+TIME_RTOL = 1e-6
+"""A doStep's currentCommunicationPoint must equal the FMU's time (start time plus the
+compensated sum of accepted steps, exact to an ulp) within TIME_RTOL * step + 8 ulp.
+Chosen: masters computing t_k = t0 + k h or stepping on a grid differ by a few ulp; one
+summing t += h drifts by up to n/2 ulp after n steps and stays far below a millionth of a
+step for any run length these FMUs are used for; a skipped or repeated step is 1e6 above."""
+
+_NO_SAVED_STATE = ("saved FMU state is not supported (canGetAndSetFMUstate and "
+                   "canSerializeFMUstate are false)")
+
+
+class _NoState:
+    """What fmi2GetFMUstate / fmi2DeSerializeFMUstate hand out: no state, only the owner
+    (weakly; None after deserialization) so that serializing it can be refused in its log."""
+
+    __slots__ = ("owner",)
+
+    def __init__(self, owner):
+        self.owner = owner
 
 
 class SteppedSlave(Fmi2Slave):
-    """Thin FMI 2.0 co-simulation slave over a stepper (see the module docstring)."""
+    """Thin FMI 2.0 co-simulation slave over a stepper (see the module docstring).
+
+    Lifecycle: ``__init__`` only registers variables at their start values (pythonfmu
+    instantiates the class at build time to read them, and on fmi2Instantiate / fmi2Reset,
+    so a reset slave is a new one); exitInitializationMode builds the stepper (grids, numba
+    warm-up); doStep checks state, time and inputs, then steps.  Value references follow
+    the order of ``variables``.  All state lives on the instance.
+    """
 
     variables: ClassVar[tuple[Var, ...]] = ()
 
@@ -198,7 +223,9 @@ class SteppedSlave(Fmi2Slave):
         self._u = np.array([float(v.start) for v in self.variables if v.causality == "input"])
         self._y = np.array([float(v.start) for v in self.variables if v.causality == "output"])
         self._stepper = None
-        self._fixed = False   # parameters frozen (set in exitInitializationMode)
+        self._error: str | None = None   # the first refused call (error state)
+        self._t, self._t_low = 0.0, 0.0   # the FMU's time, compensated (Neumaier) sum
+        self._enter(INSTANTIATED)
         # value reference -> (source kind, index or name), per FMI type, for get and set
         self._getters = {t.__name__: {} for t in _FMI_TYPES.values()}
         self._setters = {t.__name__: {} for t in _FMI_TYPES.values()}
@@ -227,43 +254,97 @@ class SteppedSlave(Fmi2Slave):
             variability=getattr(Fmi2Variability, v.variability),
             description=description or None, getter=lambda: v.start)
 
-    # pythonfmu's get_*/set_* look each variable up and call its accessor; these read and
-    # write the slave's arrays through the tables built in __init__ (same type checks).
+    # --- state machine ------------------------------------------------------------------
+
+    def _enter(self, state: str) -> None:
+        self._state = state
+        self._gettable = state in _GETTABLE   # flags of the hot get / set paths
+        self._inputs_settable = state in _INPUTS_SETTABLE
+
+    def _log(self, message: str, status: Fmi2Status) -> str:
+        self.log(_fmi_text(message), status)
+        return message
+
+    def _fail(self, where: str, cause: str, status: Fmi2Status) -> str:
+        return self._log(f"{self.instance_name}: {where} failed: {cause}", status)
+
+    def _refuse(self, call: str, cause: str) -> None:
+        """A call FMI 2.0 answers with fmi2Error: log it, enter the error state (the first
+        refusal is kept and named by every later doStep)."""
+        message = self._log(f"{self.instance_name}: {call} refused: {cause}", Fmi2Status.error)
+        if self._state != FATAL:
+            self._error = self._error or message
+            self._enter(ERROR)
+
+    def _allowed(self, call: str, states: tuple[str, ...]) -> bool:
+        """True in ``states``; else the call is refused (:meth:`_refuse`)."""
+        if self._state in states:
+            return True
+        self._refuse(call, f"not allowed in state {self._state!r} (FMI 2.0: only in "
+                           f"{' / '.join(states)})")
+        return False
+
+    def _raise_fatal(self, where: str, exc: Exception):
+        """Log and raise ``exc`` as a broken component's fmi2Fatal, keeping the instance
+        freeable: after a Python exception pythonfmu 0.7 releases one reference each to
+        the instance, its class and its log queue but keeps using them, and releases them
+        again in fmi2FreeInstance (PySlaveInstance::handle_py_exception); one reference
+        each is taken here for it."""
+        message = self._fail(where, f"{type(exc).__name__}: {exc}", Fmi2Status.fatal)
+        self._enter(FATAL)
+        for obj in (self, type(self), self.log_queue):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+        raise ComponentError(_fmi_text(message)) from exc
+
+    # --- values -------------------------------------------------------------------------
+
     def _get(self, fmi_type: str, vrs) -> list:
-        table = self._getters[fmi_type]
+        """The checked get: refused outside the readable states or for a reference that is
+        not of ``fmi_type`` (the values are still returned, NaN / 0 / "" for wrong ones)."""
+        table, cast = self._getters[fmi_type], _CASTS[fmi_type]
         sources = (self._y.tolist(), self._u.tolist(), self._params)
-        try:
-            values = [sources[kind][key] for kind, key in map(table.__getitem__, vrs)]
-        except KeyError as exc:
-            raise TypeError(f"{self.instance_name}: variable with valueReference={exc.args[0]} "
-                            f"is not of type {fmi_type}") from None
-        if fmi_type in ("Integer", "Boolean"):   # held as whole floats in the arrays
-            cast = _CASTS[fmi_type]
-            return [cast(value) for value in values]
+        values, wrong = [], []
+        for vr in vrs:
+            entry = table.get(vr)
+            if entry is None:
+                wrong.append(vr)
+                values.append(_PLACEHOLDER[fmi_type])
+            else:
+                values.append(cast(sources[entry[0]][entry[1]]))
+        if self._allowed(f"fmi2Get{fmi_type}", _GETTABLE) and wrong:
+            self._refuse(f"fmi2Get{fmi_type}", f"valueReference {wrong} is not a "
+                                               f"{fmi_type} variable")
         return values
 
     def _set(self, fmi_type: str, vrs, values) -> None:
+        """The checked set: all values or none (a refused set changes nothing)."""
+        call = f"fmi2Set{fmi_type}"
+        if not self._allowed(call, _INPUTS_SETTABLE):
+            return
         table, cast = self._setters[fmi_type], _CASTS[fmi_type]
-        for vr, value in zip(vrs, values):
-            entry = table.get(vr)
-            if entry is None:
-                raise TypeError(f"{self.instance_name}: variable with valueReference={vr} is "
-                                f"not a settable {fmi_type} (a parameter or an input)")
-            kind, key = entry
+        entries = [table.get(vr) for vr in vrs]
+        wrong = [vr for vr, e in zip(vrs, entries) if e is None]
+        if wrong:
+            return self._refuse(call, f"valueReference {wrong} is not a settable {fmi_type} "
+                                      f"(a parameter or an input)")
+        fixed = [key for kind, key in entries if _SOURCES[kind] == "parameter"]
+        if fixed and self._state not in _PARAMETERS_SETTABLE:
+            return self._refuse(call, f"parameter {', '.join(fixed)} is fixed; set it before "
+                                      f"exitInitializationMode")
+        for (kind, key), value in zip(entries, values):
             if _SOURCES[kind] == "input":
                 self._u[key] = value
-            elif self._fixed:
-                raise ComponentError(f"{self.instance_name}: parameter {key} is fixed; "
-                                     f"set it before exitInitializationMode")
             else:
                 self._params[key] = cast(value)
 
     def get_real(self, vrs):
-        y = self._y.tolist()
-        try:   # outputs only, the exchange of every macro step
-            return [y[i] for i in map(self._real_outputs.__getitem__, vrs)]
-        except KeyError:
-            return self._get("Real", vrs)
+        if self._gettable:
+            y = self._y.tolist()
+            try:   # outputs only, the exchange of every macro step
+                return [y[i] for i in map(self._real_outputs.__getitem__, vrs)]
+            except KeyError:
+                pass
+        return self._get("Real", vrs)
 
     def get_integer(self, vrs):
         return self._get("Integer", vrs)
@@ -275,12 +356,15 @@ class SteppedSlave(Fmi2Slave):
         return self._get("String", vrs)
 
     def set_real(self, vrs, values):
-        index, u = self._real_inputs, self._u
-        try:   # inputs only, the exchange of every macro step
-            for vr, value in zip(vrs, values):
-                u[index[vr]] = value
-        except KeyError:   # parameters, or a wrong reference: the checked path (sets again)
-            self._set("Real", vrs, values)
+        if self._inputs_settable:
+            index, u = self._real_inputs, self._u
+            try:   # inputs only, the exchange of every macro step
+                for vr, value in zip(vrs, values):
+                    u[index[vr]] = value
+                return
+            except KeyError:   # parameters, or a wrong reference: the checked path (sets again)
+                pass
+        self._set("Real", vrs, values)
 
     def set_integer(self, vrs, values):
         self._set("Integer", vrs, values)
@@ -291,26 +375,32 @@ class SteppedSlave(Fmi2Slave):
     def set_string(self, vrs, values):
         self._set("String", vrs, values)
 
+    # --- saved state: not supported yet (the calls are refused) ---------------------------
+
+    def _get_fmu_state(self):
+        self._refuse("fmi2GetFMUstate", _NO_SAVED_STATE)
+        return _NoState(weakref.ref(self))
+
+    def _set_fmu_state(self, state):
+        self._refuse("fmi2SetFMUstate", _NO_SAVED_STATE + "; nothing was restored")
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        # called on the class; the state names its instance, whose log pythonfmu flushes
+        owner = state.owner() if isinstance(state, _NoState) and state.owner else None
+        if owner is not None:
+            owner._refuse("fmi2SerializeFMUstate", _NO_SAVED_STATE)
+        return b""
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        return _NoState(None)   # refused when set (there is no instance to log to here)
+
+    # --- lifecycle ----------------------------------------------------------------------
+
     def make_stepper(self, params: dict[str, Any]) -> Stepper:
         """Build the stepper from the parameter values (called in exitInitializationMode)."""
         raise NotImplementedError(f"{type(self).__name__} must implement make_stepper")
-
-    def _fail(self, where: str, cause: str, status: Fmi2Status) -> str:
-        message = f"{self.instance_name}: {where} failed: {cause}"
-        self.log(_fmi_text(message), status)
-        return message
-
-    def _check_outputs(self) -> str | None:
-        """None if every output is finite, else the failure cause naming the first culprit."""
-        values = self._y.tolist()
-        # one sum is finite when every value is; only then look for the culprit (a sum can
-        # also overflow with finite terms)
-        if math.isfinite(sum(values)):
-            return None
-        bad = next((i for i, v in enumerate(values) if not math.isfinite(v)), None)
-        if bad is None:
-            return None
-        return f"output {self._output_names[bad]} = {values[bad]!r} is not finite"
 
     def _bind(self, stepper) -> str | None:
         """Take the stepper's output array; return a failure cause if it breaks the contract."""
@@ -324,28 +414,87 @@ class SteppedSlave(Fmi2Slave):
             return (f"stepper {type(stepper).__name__}.y must be a float64 array of shape "
                     f"{self._y.shape}, got {y!r}")
         self._stepper, self._y = stepper, y
-        return self._check_outputs()
+        return _non_finite("output", self._output_names, y.tolist())
+
+    def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):
+        if not self._allowed("fmi2SetupExperiment", (INSTANTIATED,)):
+            return
+        if not math.isfinite(start_time):
+            return self._refuse("fmi2SetupExperiment", f"startTime = {start_time!r} is not finite")
+        self._t, self._t_low = float(start_time), 0.0
+
+    def enter_initialization_mode(self):
+        if self._allowed("fmi2EnterInitializationMode", (INSTANTIATED,)):
+            self._enter(INITIALIZATION)
 
     def exit_initialization_mode(self):
-        where = "exitInitializationMode"
+        """Build the stepper; a parameter it rejects is a refused call (error state)."""
+        call = "fmi2ExitInitializationMode"
+        if not self._allowed(call, (INITIALIZATION,)):
+            return
         try:
-            self._fixed = True
             cause = self._bind(self.make_stepper(dict(self._params)))
         except Exception as exc:
             cause = f"{type(exc).__name__}: {exc}"
         if cause is not None:
-            raise ComponentError(_fmi_text(self._fail(where, cause, Fmi2Status.error)))
+            return self._refuse(call, cause)
+        self._enter(STEPPING)
+
+    def terminate(self):
+        if self._allowed("fmi2Terminate", (STEPPING, STEP_FAILED)):
+            self._enter(TERMINATED)
+
+    def _time_cause(self, t: float, dt: float) -> str | None:
+        """None if (t, dt) continues the FMU's time, else the cause (see TIME_RTOL)."""
+        if not (math.isfinite(t) and math.isfinite(dt) and dt > 0.0):
+            return (f"currentCommunicationPoint = {t!r} s and communicationStepSize = {dt!r} s "
+                    f"must be finite with a step > 0")
+        own = self._t + self._t_low
+        if abs(t - own) > TIME_RTOL * dt + 8.0 * math.ulp(max(abs(t), abs(own))):
+            return (f"currentCommunicationPoint = {t!r} s differs from the FMU's time {own!r} s "
+                    f"(start time plus the accepted steps) by {t - own!r} s; allowed: "
+                    f"{TIME_RTOL!r} of the step")
+        return None
+
+    def _advance_time(self, dt: float) -> None:
+        s = self._t + dt   # Neumaier's compensated sum
+        if abs(self._t) >= abs(dt):
+            self._t_low += (self._t - s) + dt
+        else:
+            self._t_low += (dt - s) + self._t
+        self._t = s
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        """One communication step: refused (error state) in the wrong state or at the
+        wrong time; fmi2Discard with the state unchanged for a non-finite input; the
+        stepper's refusal or a non-finite output is fmi2Discard in the step-failed state
+        (the stepper may have advanced part of the step)."""
+        if self._state != STEPPING:
+            if self._state == ERROR:
+                self._log(f"{self.instance_name}: {_step_text(current_time, step_size)} refused: "
+                          f"the instance is in the error state after: {self._error}; reset or "
+                          f"free it", Fmi2Status.error)
+            else:
+                self._allowed("fmi2DoStep", (STEPPING,))
+            return False
+        where = _step_text(current_time, step_size)
+        cause = self._time_cause(current_time, step_size)
+        if cause is not None:
+            self._refuse(where, cause)
+            return False
+        cause = _non_finite("input", self._input_names, self._u.tolist())
+        if cause is not None:
+            self._fail(where, cause, Fmi2Status.discard)
+            return False
         try:
             ok, cause = self._stepper.step(current_time, step_size, self._u)
             if ok:
-                cause = self._check_outputs()
+                cause = _non_finite("output", self._output_names, self._y.tolist())
         except Exception as exc:
-            message = self._fail(_step_text(current_time, step_size),
-                                 f"{type(exc).__name__}: {exc}", Fmi2Status.error)
-            raise ComponentError(_fmi_text(message)) from exc
+            self._raise_fatal(where, exc)
         if cause is None:
+            self._advance_time(step_size)
             return True
-        self._fail(_step_text(current_time, step_size), cause, Fmi2Status.discard)
+        self._fail(where, cause, Fmi2Status.discard)
+        self._enter(STEP_FAILED)
         return False

@@ -1,11 +1,14 @@
 """drillcosim.fmus.common.fmi without an FMU: the slave classes driven directly from Python."""
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
 
 from drillcosim.fmus.bitrock.params import BitRockParams
+from pythonfmu.enums import Fmi2Status
+
 from drillcosim.fmus.common.fmi import ComponentError, Var, build_params, parameter_vars
 from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.fmus.drillpipe.params import DrillPipeParams
@@ -23,18 +26,31 @@ def test_value_references_follow_declaration_order():
     assert [v.value_reference for v in slave.vars.values()] == list(range(len(ToyMass.variables)))
 
 
+def initialized(slave):
+    slave.setup_experiment(0.0)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    return slave
+
+
+def errors(slave):
+    return [m.msg for m in slave.log_queue if m.status == Fmi2Status.error]
+
+
 def test_init_is_cheap_and_start_values_are_the_declared_ones():
     slave = ToyMass(instance_name="m")
     assert slave._stepper is None   # nothing built before exitInitializationMode
+    slave.enter_initialization_mode()
     assert slave.get_real([vr(slave, "m"), vr(slave, "x")]) == [2.0, 0.0]
     assert slave.get_integer([vr(slave, "n_sub")]) == [1]
+    assert errors(slave) == []
 
 
 def test_step_maps_inputs_and_outputs_onto_the_stepper():
     slave = ToyMass(instance_name="m")
     slave.set_real([vr(slave, "x0"), vr(slave, "v0")], [0.25, -1.0])
     slave.set_integer([vr(slave, "n_sub")], [3])
-    slave.exit_initialization_mode()
+    initialized(slave)
     assert slave.get_real([vr(slave, "x"), vr(slave, "v")]) == [0.25, -1.0]   # initial outputs
     slave.set_real([vr(slave, "F")], [0.7])
     assert slave.do_step(0.0, 0.1) is True
@@ -44,16 +60,20 @@ def test_step_maps_inputs_and_outputs_onto_the_stepper():
 
 
 def test_parameters_are_fixed_after_initialization():
-    slave = ToyMass(instance_name="m")
-    slave.exit_initialization_mode()
-    with pytest.raises(ComponentError, match="m: parameter c is fixed"):
-        slave.set_real([vr(slave, "c")], [1.0])
+    slave = initialized(ToyMass(instance_name="m"))
+    slave.set_real([vr(slave, "c")], [1.0])   # refused: logged, not applied, error state
+    assert errors(slave) == ["m: fmi2SetReal refused: parameter c is fixed; set it before "
+                             "exitInitializationMode"]
+    assert slave.get_real([vr(slave, "c")]) == [0.5]
+    assert slave.do_step(0.0, 0.1) is False
+    assert "in the error state after: m: fmi2SetReal refused" in errors(slave)[-1]
 
 
 def test_reported_failure_is_a_discard_with_a_message_naming_component_time_cause():
     slave = ToyFail(instance_name="fail")
     slave.set_real([vr(slave, "t_fail")], [0.2])
-    slave.exit_initialization_mode()
+    initialized(slave)
+    assert slave.do_step(0.0, 0.1) is True
     assert slave.do_step(0.1, 0.1) is True
     assert slave.do_step(0.2, 0.1) is False
     message = slave.log_queue[-1].msg
@@ -66,7 +86,7 @@ def test_exception_is_logged_and_raised_with_component_time_cause():
     slave = ToyFail(instance_name="fail")
     slave.set_string([vr(slave, "mode")], ["error"])
     slave.set_real([vr(slave, "t_fail")], [0.0])
-    slave.exit_initialization_mode()
+    initialized(slave)
     with pytest.raises(ComponentError, match=r"fail: doStep from t = 0.0 s .* RuntimeError: toy breakdown"):
         slave.do_step(0.0, 0.1)
     # '%' is doubled: pythonfmu hands log messages to the FMI logger as a printf format
@@ -76,8 +96,10 @@ def test_exception_is_logged_and_raised_with_component_time_cause():
 def test_bad_parameter_fails_initialization_with_the_stepper_message():
     slave = ToyFail(instance_name="fail")
     slave.set_string([vr(slave, "mode")], ["explode"])
-    with pytest.raises(ComponentError, match=r"fail: exitInitializationMode failed: ValueError: mode = 'explode'"):
-        slave.exit_initialization_mode()
+    initialized(slave)
+    assert errors(slave)[0].startswith("fail: fmi2ExitInitializationMode refused: "
+                                       "ValueError: mode = 'explode'")
+    assert slave.do_step(0.0, 0.1) is False
 
 
 class _NanStepper:
@@ -92,8 +114,7 @@ class _NanStepper:
 
 
 def test_non_finite_output_is_a_failure_not_a_value():
-    slave = ToyMass(instance_name="m")
-    slave.exit_initialization_mode()
+    slave = initialized(ToyMass(instance_name="m"))
     slave._bind(_NanStepper())
     assert slave.do_step(0.0, 0.1) is False
     assert "output x = nan is not finite" in slave.log_queue[-1].msg
@@ -106,9 +127,8 @@ class _MisorderedStepper(_NanStepper):
 def test_stepper_with_other_signal_order_is_refused():
     slave = ToyMass(instance_name="m")
     slave.make_stepper = lambda params: _MisorderedStepper()
-    with pytest.raises(ComponentError, match=r"outputs = \('v', 'x'\) differs from the slave's "
-                                             r"outputs \('x', 'v'\)"):
-        slave.exit_initialization_mode()
+    initialized(slave)
+    assert "outputs = ('v', 'x') differs from the slave's outputs ('x', 'v')" in errors(slave)[0]
 
 
 def test_var_type_follows_start_value():
@@ -145,14 +165,22 @@ def test_parameter_vars_flatten_nested_and_refuse_to_drop_fields():
     assert built.bit.a == 0.1 and built.n_theta == 50 and built.layers == BitRockParams().layers
 
 
-def test_get_and_set_check_the_type_and_settability():
+@pytest.mark.parametrize("call, match", [
+    (lambda s: s.get_real([vr(s, "n_sub")]), r"fmi2GetReal refused: valueReference \[4\] is not a Real"),
+    (lambda s: s.set_real([vr(s, "x")], [1.0]), r"fmi2SetReal refused: valueReference \[6\] is not a settable Real"),
+    (lambda s: s.set_integer([vr(s, "m")], [1]), r"valueReference \[0\] is not a settable Integer"),
+])
+def test_get_and_set_refuse_a_wrong_type_or_causality(call, match):
     slave = ToyMass(instance_name="m")
-    with pytest.raises(TypeError, match="valueReference=4 is not of type Real"):
-        slave.get_real([vr(slave, "n_sub")])
-    with pytest.raises(TypeError, match="valueReference=6 is not a settable Real"):
-        slave.set_real([vr(slave, "x")], [1.0])
-    with pytest.raises(TypeError, match="valueReference=0 is not a settable Integer"):
-        slave.set_integer([vr(slave, "m")], [1])
+    slave.enter_initialization_mode()
+    call(slave)
+    assert len(errors(slave)) == 1 and re.search(match, errors(slave)[0]), errors(slave)
+    assert slave._state == "error"
+
+
+def test_get_and_set_convert_types():
+    slave = ToyMass(instance_name="m")
+    slave.enter_initialization_mode()
     slave.set_real([vr(slave, "m"), vr(slave, "F")], [3, 0.5])   # an int given for a Real
     assert slave.get_real([vr(slave, "F"), vr(slave, "m")]) == [0.5, 3.0]
     assert type(slave.get_real([vr(slave, "m")])[0]) is float
