@@ -184,3 +184,22 @@ def test_get_and_set_convert_types():
     slave.set_real([vr(slave, "m"), vr(slave, "F")], [3, 0.5])   # an int given for a Real
     assert slave.get_real([vr(slave, "F"), vr(slave, "m")]) == [0.5, 3.0]
     assert type(slave.get_real([vr(slave, "m")])[0]) is float
+
+
+@pytest.mark.parametrize("master", ["t0 + k h", "t += h", "grid differences"])
+def test_time_check_accepts_the_communication_points_of_usual_masters(master):
+    slave = ToyMass(instance_name="m")
+    slave.setup_experiment(0.3)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    h, t, step, n = 1e-3, 0.3, 1e-3, 20_000
+    for k in range(n):
+        if master == "t0 + k h":
+            t, step = 0.3 + k * h, h
+        elif master == "grid differences":   # fmpy: h = next grid point - t, then t = next
+            t, step = (0.3 + k * h if k else 0.3), 0.3 + (k + 1) * h - (0.3 + k * h if k else 0.3)
+        assert slave.do_step(t, step), errors(slave)
+        if master == "t += h":
+            t += h
+    assert not slave.do_step(t + h if master == "t += h" else 0.3 + n * h + h, h)  # a skipped step
+    assert "differs from the FMU's time" in errors(slave)[-1]

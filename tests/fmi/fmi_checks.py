@@ -1,0 +1,163 @@
+"""The FMI status checks of one FMU, run as a script in a subprocess (so that a crash of
+the host fails the test instead of killing pytest):
+
+    python fmi_checks.py FMU UNZIP_DIR   ->  one JSON line {check: null or failure text}
+
+Checks (FMI 2.0 sec. 4.2.4; pythonfmu 0.7 cannot answer fmi2Error, so a refused call is
+fmi2Error or, for a Python FMU, fmi2OK / fmi2Discard (doStep) with an fmi2Error log):
+``state``: wrong-state and wrong-variable calls refused, the instance freeable;
+``inputs``: a NaN / inf Real input is fmi2Discard with a log naming it and the state
+unchanged (a retry continues exactly as a clean run); ``time``: a step off the FMU's time
+or after fmi2Terminate refused; ``saved_state``: the saved-state functions refused.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import traceback
+
+from fmi_harness import DISCARD, ERROR, OK, Instance
+
+# Input values that keep every component moving (the FMUs' start values are mostly 0).
+INPUTS = {"V_b": 1e-3, "Omega_b": 10.0, "V_L": 1e-3, "Omega_L": 10.0, "Omega_0": 10.0,
+          "H_0": 1e4, "W_L": 1e4, "T_L": 100.0, "W_c": 1e4, "T_c": 100.0, "W_f_max": 1e4,
+          "f_ratio": 0.01, "W_f": 100.0, "T_f": 1.0}
+
+
+def refused(result, step: bool = False) -> bool:
+    status, _, log = result
+    allowed = (DISCARD, ERROR) if step else (OK, ERROR)
+    return status in allowed and any(s == ERROR for s, _ in log)
+
+
+class Check(AssertionError):
+    pass
+
+
+def expect(condition: bool, what: str, result=None):
+    if not condition:
+        raise Check(f"{what}: got {result!r}")
+
+
+def started(fmu, unzip, name="probe"):
+    """An instance after exitInitializationMode, inputs at INPUTS; and its step dt."""
+    inst = Instance(fmu, unzip, name)
+    dt = float(inst.vars["dt"].start) if "dt" in inst.vars else 1e-3
+    for call in (("setupExperiment", None, 0.0), ("enterInitializationMode",),
+                 ("exitInitializationMode",)):
+        r = inst.call(*call)
+        expect(r[0] == OK and not r[2], f"{call[0]} on the defaults", r)
+    names = inst.names("input")
+    inst.call("setReal", inst.vr(*names), [INPUTS.get(n, 1.0) for n in names])
+    return inst, dt
+
+
+def outputs(inst):
+    return inst.call("getReal", inst.vr(*inst.names("output")))[1]
+
+
+def check_state(fmu, unzip):
+    inst = Instance(fmu, unzip)
+    r = inst.call("doStep", 0.0, 1e-3)
+    expect(refused(r, step=True), "doStep before initialization is refused with a log", r)
+    expect(inst.call("freeInstance")[0] == OK, "freeInstance after a refused doStep")
+
+    inst, dt = started(fmu, unzip)
+    fixed = next(v.name for v in inst.md.modelVariables
+                 if v.causality == "parameter" and v.type == "Real")
+    r = inst.call("setReal", inst.vr(fixed), [1.0])
+    expect(refused(r), f"setReal of the fixed parameter {fixed} after initialization", r)
+    r = inst.call("doStep", 0.0, dt)
+    expect(refused(r, step=True), "doStep in the error state is refused", r)
+    expect(inst.call("reset")[0] == OK, "reset after a refused call")
+    inst.call("setupExperiment", None, 0.0)
+    r = inst.call("getReal", inst.vr(inst.names("output")[0]))
+    expect(refused(r), "getReal in state instantiated", r)
+    expect(inst.call("freeInstance")[0] == OK, "freeInstance after reset")
+
+    inst, dt = started(fmu, unzip)
+    out = inst.vr(inst.names("output")[0])
+    for call in (("setReal", out, [1.0]), ("getInteger", out), ("getReal", [10 ** 6]),
+                 ("enterInitializationMode",), ("setupExperiment", None, 0.0)):
+        r = inst.call(*call)
+        expect(refused(r), f"{call[0]}{call[1:]} after initialization", r)
+    expect(inst.call("freeInstance")[0] == OK, "freeInstance in the error state")
+
+
+def check_inputs(fmu, unzip):
+    clean, dt = started(fmu, unzip, "clean")
+    probe, _ = started(fmu, unzip, "probe")
+    names = probe.names("input")
+    t = 0.0
+    for k, name in enumerate(names * 2):
+        bad = (math.nan, math.inf, -math.inf)[k % 3]
+        before = outputs(probe)
+        probe.call("setReal", probe.vr(name), [bad])
+        r = probe.call("doStep", t, dt)
+        expect(r[0] == DISCARD and any(name in m for _, m in r[2]),
+               f"doStep with {name} = {bad} is fmi2Discard with a log naming {name}", r)
+        expect(outputs(probe) == before, f"outputs unchanged after the discard of {name} = {bad}")
+        probe.call("setReal", probe.vr(name), [INPUTS.get(name, 1.0)])
+        for inst in (probe, clean):
+            r = inst.call("doStep", t, dt)
+            expect(r[0] == OK, f"{inst.fmu.instanceName}: doStep from t = {t}", r)
+        t += dt
+        expect(outputs(probe) == outputs(clean),
+               f"after the discard of {name} = {bad} the run continues exactly as a clean run")
+    for inst in (probe, clean):
+        inst.call("terminate")
+        inst.call("freeInstance")
+
+
+def check_time(fmu, unzip):
+    inst, dt = started(fmu, unzip)
+    for k in range(3):
+        expect(inst.call("doStep", k * dt, dt)[0] == OK, f"doStep from t = k dt, k = {k}")
+    for t, what in ((5 * dt, "ahead"), (dt, "back"), (3 * dt + 1e-4 * dt, "by 1e-4 of a step")):
+        r = inst.call("doStep", t, dt)
+        expect(refused(r, step=True) and any("FMU's time" in m for _, m in r[2]),
+               f"doStep from t = {t} (jump {what}) is refused naming the FMU's time", r)
+        inst.call("reset")
+        inst.call("setupExperiment", None, 0.0)
+        inst.call("enterInitializationMode")
+        inst.call("exitInitializationMode")
+        for k in range(3):
+            inst.call("doStep", k * dt, dt)
+    expect(inst.call("terminate")[0] == OK, "terminate")
+    r = inst.call("doStep", 3 * dt, dt)
+    expect(refused(r, step=True), "doStep after terminate is refused", r)
+    inst.call("freeInstance")
+
+
+def check_saved_state(fmu, unzip):
+    co = Instance(fmu, unzip).md.coSimulation
+    expect(not co.canGetAndSetFMUstate and not co.canSerializeFMUstate,
+           "canGetAndSetFMUstate and canSerializeFMUstate are false")
+    inst, _ = started(fmu, unzip)
+    r = inst.call("getFMUstate")
+    expect(refused(r), "getFMUstate is refused", r)
+    state = r[1]
+    for call in (("setFMUstate", state), ("serializeFMUstate", state)):
+        r = inst.call(*call)
+        expect(refused(r), f"{call[0]} is refused", r)
+    inst.call("freeFMUstate", state)
+    expect(inst.call("freeInstance")[0] == OK, "freeInstance after the refused state calls")
+
+
+CHECKS = {"state": check_state, "inputs": check_inputs, "time": check_time,
+          "saved_state": check_saved_state}
+
+if __name__ == "__main__":
+    from drillcosim.cosim.master import init_numba_in_host
+    init_numba_in_host()
+    results = {}
+    for name, check in CHECKS.items():
+        try:
+            check(*sys.argv[1:3])
+            results[name] = None
+        except Check as exc:
+            results[name] = str(exc)
+        except Exception:
+            results[name] = traceback.format_exc()
+    print(json.dumps(results))

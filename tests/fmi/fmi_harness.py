@@ -1,0 +1,47 @@
+"""A raw FMI 2.0 caller for the status tests: fmpy's FMU2Slave with a logger per
+instance, every call answering (status, value, log messages of that call) instead of
+raising.  Run inside a subprocess (a crash of the host must not take pytest with it)."""
+from __future__ import annotations
+
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+
+
+class Instance:
+    """One FMU instance; ``call(name, *args)`` -> (status, value, [(status, message)])."""
+
+    def __init__(self, fmu: str, unzip_dir: str, name: str = "probe"):
+        md = self.md = read_model_description(fmu)
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        self.log: list[tuple[int, str]] = []
+
+        def logger(env, instance, status, category, message):
+            self.log.append((status, message.decode("utf-8", "replace").replace("%%", "%")))
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = callbacks
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+
+    def vr(self, *names: str) -> list[int]:
+        return [self.vars[n].valueReference for n in names]
+
+    def names(self, causality: str, fmi_type: str = "Real") -> list[str]:
+        return [v.name for v in self.md.modelVariables
+                if v.causality == causality and v.type == fmi_type]
+
+    def call(self, name: str, *args):
+        mark = len(self.log)
+        try:
+            value, status = getattr(self.fmu, name)(*args), OK
+        except FMICallException as exc:
+            value, status = None, exc.status
+        return status, value, self.log[mark:]
