@@ -114,7 +114,7 @@ def check_time(fmu, unzip):
     inst, dt = started(fmu, unzip)
     for k in range(3):
         expect(inst.call("doStep", k * dt, dt)[0] == OK, f"doStep from t = k dt, k = {k}")
-    for t, what in ((5 * dt, "ahead"), (dt, "back"), (3 * dt + 1e-4 * dt, "by 1e-4 of a step")):
+    for t, what in ((5 * dt, "ahead"), (dt, "back"), (3 * dt + 0.05 * dt, "by 5% of a step")):
         r = inst.call("doStep", t, dt)
         expect(refused(r, step=True) and any("FMU's time" in m for _, m in r[2]),
                f"doStep from t = {t} (jump {what}) is refused naming the FMU's time", r)
