@@ -1,9 +1,17 @@
-"""The ``drillcosim`` command line."""
+"""The ``drillcosim`` command line.
+
+Exit codes: 0 success; 1 a run that failed, stopped or is not valid; 2 a user error (bad
+file, parameter, argument or output folder), reported as one line ``error: ...``.  No
+traceback unless ``--debug``.
+"""
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+
+
+_PLOTTED = {"bha.V_b", "bha.Omega_b", "bha.W_f", "bitrock.T_c", "bha.T_f", "pipe.T_L"}
 
 
 def _cmd_es_diagram(args) -> int:
@@ -29,21 +37,36 @@ def _cmd_fmus_build(args) -> int:
 
 def _cmd_run(args) -> int:
     from drillcosim.cosim.master import simulate
-    from drillcosim.analysis.plots import plot_runs
-    from drillcosim.cosim.records import write_results
-    result = simulate(args.system, progress=not args.quiet)
+    from drillcosim.cosim.system import load_system
+
+    system = load_system(args.system)
     out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
-    paths = write_results(result, out)
-    print(f"{result.status}: {len(result.time)} rows -> {paths['parquet'].parent}")
+    result = simulate(system, progress=not args.quiet, out_dir=out)
+    print(f"{result.status}: {result.rows} rows -> {out}")
+    print(f"verdict: {result.verdict}")
     if not result.ok:
         print(result.message)
         return 1
-    if args.plots and {"bha.V_b", "bha.Omega_b", "bha.W_f", "bitrock.T_c", "bha.T_f",
-                       "pipe.T_L"} <= set(result.values):
-        t_start = args.t_start if args.t_start is not None else 0.5 * result.time[-1]
-        for p in plot_runs({Path(args.system).stem: result}, out / "plots", t_start):
+    if not result.valid and not args.accept_invalid:
+        print("the run is not valid (use --accept-invalid to accept it)")
+        return 1
+    if args.plots:
+        for p in _plots(system, out, args.t_start):
             print(p)
     return 0
+
+
+def _plots(system, out: Path, t_start: float | None) -> list[Path]:
+    """The Figs. 5.7-5.9 / 5.13 plots of a chapter-5 run, from the window t >= t_start
+    (default: the second half) read back from its record."""
+    from drillcosim.analysis.plots import plot_runs
+    from drillcosim.cosim.records import read_results
+
+    if not _PLOTTED <= {".".join(o) for o in system.outputs}:
+        return []
+    t_start = 0.5 * (system.start_time + system.stop_time) if t_start is None else t_start
+    result = read_results(out, columns=sorted(_PLOTTED), t_min=t_start)
+    return plot_runs({Path(system.source).stem: result}, out / "plots", t_start)
 
 
 def _cmd_study(args) -> int:
@@ -72,23 +95,47 @@ def _cmd_report(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="drillcosim", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+class _UsageError(Exception):
+    """A command line the parser refuses."""
 
-    p = sub.add_parser("demo", help="the main job on embedded defaults: BM and AST at the "
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors raised (one line, exit 2 in :func:`main`), not printed."""
+
+    def error(self, message):
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of an error")
+    parser = _Parser(prog="drillcosim", description=__doc__, parents=[common],
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.set_defaults(debug=False)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_commands(sub, common)
+    return parser
+
+
+def _add_commands(sub, common) -> None:
+    """The sub-commands and their options (each with ``--debug``)."""
+    def add(group, name, text):
+        return group.add_parser(name, help=text, parents=[common])
+
+    p = add(sub, "demo", "the main job on embedded defaults: BM and AST at the "
                        "chapter-5 nominal point from the FMUs, KPI table and plots")
     p.add_argument("--out", default="results/demo", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_demo)
 
-    p = sub.add_parser("fmus", help="FMU tools")
-    fsub = p.add_subparsers(dest="fmus_command", required=True)
-    b = fsub.add_parser("build", help="build the three component FMUs (validated)")
+    fsub = add(sub, "fmus", "FMU tools").add_subparsers(dest="fmus_command", required=True,
+                                                       parser_class=_Parser)
+    b = add(fsub, "build", "build the three component FMUs (validated)")
     b.add_argument("--out", default="build/fmus", help="output folder")
     b.set_defaults(func=_cmd_fmus_build)
 
-    p = sub.add_parser("run", help="run a system description file with the master")
+    p = add(sub, "run", "run a system description file with the master")
     p.add_argument("system", help="system TOML file")
     p.add_argument("--out", default=None, help="output folder (default results/<system>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -96,13 +143,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the Figs. 5.7-5.9 / 5.13 plots")
     p.add_argument("--t-start", type=float, default=None,
                    help="start of the plotted window [s] (default: half the run)")
+    p.add_argument("--accept-invalid", action="store_true",
+                   help="exit 0 for a completed run outside the laws' validity (bit bounce "
+                   "or backward rotation)")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("es-diagram", help="chapter-3 E-S diagrams and efficiency (Table 3.1)")
+    p = add(sub, "es-diagram", "chapter-3 E-S diagrams and efficiency (Table 3.1)")
     p.add_argument("--out", default="results/es_diagram", help="output folder")
     p.set_defaults(func=_cmd_es_diagram)
 
-    p = sub.add_parser("study", help="run a parameter study (built-in name or TOML spec) "
+    p = add(sub, "study", "run a parameter study (built-in name or TOML spec) "
                        "on Dask; resumes from its store")
     p.add_argument("study", help="built-in study name or TOML spec file")
     p.add_argument("--store", default=None, help="results store (default results/studies/<name>)")
@@ -114,21 +164,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_study)
 
-    p = sub.add_parser("plot", help="PNG figures of a study store, in the thesis's layout")
+    p = add(sub, "plot", "PNG figures of a study store, in the thesis's layout")
     p.add_argument("store", help="results store of a study")
     p.add_argument("--out", default=None, help="output folder (default STORE/figures)")
     p.set_defaults(func=_cmd_plot)
 
-    p = sub.add_parser("report", help="Markdown report: study outcomes beside the thesis's")
+    p = add(sub, "report", "Markdown report: study outcomes beside the thesis's")
     p.add_argument("stores", nargs="+", help="results stores of studies")
     p.add_argument("--out", default="results/studies/report.md", help="report file")
     p.set_defaults(func=_cmd_report)
-    return parser
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    return args.func(args)
+    """Run the command line (exit codes: module doc)."""
+    from drillcosim.cosim.master import CosimError
+    from drillcosim.cosim.records import RecordError
+    from drillcosim.fmus.common.validation import ParameterError
+
+    try:
+        args = build_parser().parse_args(argv)
+    except _UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return args.func(args)
+    except (ParameterError, RecordError, OSError) as exc:
+        if args.debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if args.debug:
+            raise
+        kind = "" if isinstance(exc, CosimError) else f"{type(exc).__name__}: "
+        print(f"error: {kind}{exc}".replace("\n", " | "), file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

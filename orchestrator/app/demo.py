@@ -17,15 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from drillcosim.cosim.build import build_all
-from drillcosim.solvers.chapter5 import initial_model, simulate as simulate_monolithic
-from drillcosim.systems.chapter5 import system_description, write_system_file
+import drillcosim as dc
 from drillcosim.analysis.es_diagram import write_chapter3_figures
-from drillcosim.cosim.master import simulate as cosimulate
-from drillcosim.analysis.operating_point import T_END, T_START, run_kpis, stick_fraction
+from drillcosim.analysis.operating_point import T_END, T_START, stick_fraction
 from drillcosim.analysis.plots import plot_runs
-from drillcosim.presets import chapter5
-from drillcosim.cosim.records import write_results
 
 # What the thesis says at / around the nominal point (Sec. 5.4.1), beside each KPI.
 THESIS = {
@@ -48,25 +43,10 @@ def run_demo(out: Path, t_end: float = T_END, t_start: float = T_START,
     write_chapter3_figures(out / "chapter3")
     print("building FMUs ...")
     fmu_dir = out / "fmus"
-    build_all(fmu_dir)
+    dc.build_fmus(fmu_dir)
     runs, kpis, rows = {}, {}, []
     for model in ("BM", "AST"):
-        system = chapter5(model=model)
-        (out / model).mkdir(parents=True, exist_ok=True)
-        path = write_system_file(system_description(system, fmu_dir.resolve(), t_end),
-                                 out / model / "system.toml")
-        print(f"{model}: co-simulation of {t_end:g} s from {path} ...")
-        result = cosimulate(path, progress=progress)
-        write_results(result, out / model)
-        if not result.ok:
-            raise SystemExit(f"{model}: {result.message} (record kept in {out / model})")
-        mono = simulate_monolithic(initial_model(system), t_end)
-        dev = max(float(np.max(np.abs(result.values[k] - mono.values[k]))) for k in result.values)
-        print(f"{model}: largest deviation co-simulation vs monolithic: {dev:g}")
-        runs[model] = result
-        kpis[model] = run_kpis(result, system.bitrock.bit.a, t_start)
-        print(f"{model}: axial stick fraction {stick_fraction(result, t_start):.2f}, bit-bounce steps "
-              f"{int(mono.metadata['bounce_steps'])}")
+        runs[model], kpis[model] = _run_model(model, out, fmu_dir, t_end, t_start, progress)
     for name, note in THESIS.items():
         b, a = getattr(kpis["BM"], name), getattr(kpis["AST"], name)
         rows.append((name, b, a, a / b if b else float("nan"), note))
@@ -74,6 +54,27 @@ def run_demo(out: Path, t_end: float = T_END, t_start: float = T_START,
     plot_runs({f"{m} model": r for m, r in runs.items()}, out / "plots", t_start, t_span=10.0)
     print((out / "kpis.md").read_text())
     return dict(runs=runs, kpis=kpis)
+
+
+def _run_model(model: str, out: Path, fmu_dir: Path, t_end: float, t_start: float,
+               progress: bool):
+    """Steps 3-4 for one model: its co-simulation record (read back from disk) and KPIs."""
+    system = dc.chapter5(model=model)
+    (out / model).mkdir(parents=True, exist_ok=True)
+    path = dc.write_system_file(dc.system_description(system, fmu_dir.resolve(), t_end),
+                                out / model / "system.toml")
+    print(f"{model}: co-simulation of {t_end:g} s from {path} ...")
+    run = dc.cosimulate(path, progress=progress, out_dir=out / model)
+    if not run.ok:
+        raise SystemExit(f"{model}: {run.message} (record kept in {out / model})")
+    result = dc.read_results(out / model)
+    mono = dc.simulate_chapter5(system, t_end)
+    dev = max(float(np.max(np.abs(result.values[k] - mono.values[k]))) for k in result.values)
+    print(f"{model}: largest deviation co-simulation vs monolithic: {dev:g}")
+    print(f"{model}: {run.verdict}; axial stick fraction {stick_fraction(result, t_start):.2f}, "
+          f"bit-bounce steps {run.metadata['bounce_steps']} (monolithic "
+          f"{mono.metadata['bounce_steps']})")
+    return result, dc.run_kpis(result, system.bitrock.bit.a, t_start)
 
 
 def _write_table(rows, out: Path, t_start: float, t_end: float) -> None:

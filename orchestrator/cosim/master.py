@@ -20,41 +20,63 @@ Macro step k, from t_k = t0 + k h (integer counter, never summed) to t_{k+1}:
   all outputs.
 
 Sub-stepping inside h is each component's own business (its own parameter).  The
-selected outputs are recorded at every t_k.  A doStep (or get/set) that returns
-fmi2Discard, fmi2Error or fmi2Fatal stops the run: the result keeps the rows
-t_0 .. t_k completed so far, ``status = "failed"`` and a message naming the
-component, the call, t_k and the component's own log message.  After fmi2Fatal
-nothing more is called on that instance (FMI 2.0 sec. 2.1.3); after fmi2Error it is
-only freed; the others are terminated and freed.
+selected outputs are recorded at every t_k, in chunks (:class:`drillcosim.cosim.records.Recorder`:
+streamed to the output folder when one is given, so memory does not grow with the run).
+
+A run ends with a status: "ok"; "failed" when a doStep (or get/set) returns
+fmi2Discard, fmi2Error or fmi2Fatal, or the record cannot be written (message naming
+the component, the call, t_k and the component's own log message); "out_of_bounds" when
+an output leaves its bound (``limits`` of the system, e.g. the bit-rock depth of cut: a
+diverging coupling, Jacobi or Gauss-Seidel at too large a macro step, grows it without
+bound, and so does a model far outside its range); or
+"interrupted" by SIGINT / SIGTERM (caught between macro steps).  Every end keeps the rows
+t_0 .. t_k completed so far.  After fmi2Fatal nothing more is called on that instance
+(FMI 2.0 sec. 2.1.3); after fmi2Error it is only freed; the others are terminated and
+freed.
+
+Validity, as the monolithic solvers count it: ``bounce_steps`` are macro steps ending
+with the bit in bounce (a BitRock's d, :func:`drillcosim.fmus.bitrock.stepper.in_bounce`),
+``backward_steps`` macro steps ending with a BHA's Omega_b < 0.  At macro step = PDE step
+these are the monolithic solver's step counts; at a larger macro step they sample the
+communication points only (the BitRock's own ``bounce_steps`` output counts its
+internal steps).  A completed run with either count non-zero is not valid
+(:attr:`drillcosim.cosim.records.RunResult.verdict`).
 
 ``result.timing`` splits the loop's time per component into doStep, get and set
-calls (seconds), so the FMI overhead can be compared with the stepping itself.  In the
-loop the FMI functions are called through ctypes without fmpy's wrapper, argument
-conversion or GIL release (:func:`_hot_function`); everything else goes through fmpy.
+calls (seconds).  In the loop the FMI functions are called through ctypes without
+fmpy's wrapper, argument conversion or GIL release (:func:`_hot_function`).
 
-Python FMUs run in the host's interpreter.  When numba's JIT is first set up inside
-a pythonfmu call, the process heap gets corrupted: about one run in twenty then
-aborts at exit (glibc "corrupted double-linked list"), with fmpy's simulate_fmu as
-with this master.  With one small function compiled by the host before the FMUs are
-loaded, none of 150 runs of this master aborted.  :func:`init_numba_in_host` does
-that; the masters here call it, and any other Python host of these FMUs should.
+Python FMUs run in the host's interpreter.  When numba's JIT is first set up inside a
+pythonfmu call, the process heap can get corrupted (glibc aborts at exit, with fmpy's
+simulate_fmu as with this master); compiling one small function in the host before the
+FMUs are loaded prevents it.  :func:`init_numba_in_host` does that; the masters here
+call it, and any other Python host of these FMUs should.
 """
 from __future__ import annotations
 
+import collections
+import contextlib
 import ctypes
 import functools
 import shutil
+import signal
+import threading
 import time as _time
 from pathlib import Path
 
 import numpy as np
 
-from drillcosim.cosim.records import RunResult
-from drillcosim.cosim.system import System, load_system
+from drillcosim.cosim.records import CHUNK_ROWS, RecordError, Recorder, RunResult
+from drillcosim.cosim.system import System, load_system, project_slave
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _c_double = ctypes.c_double
 _FMI2_TRUE = ctypes.c_int(1)   # fmi2DoStep: noSetFMUStatePriorToCurrentPoint
+LOG_KEEP = 1000
+"""Log messages kept per instance (the latest); chosen: a failure's own messages are the
+last few, and a component logging every step must not grow the host's memory."""
+_BOUNCE = {"BitRock": "d"}                         # model identifier -> bounce signal
+_BACKWARD = {"BhaAst": "Omega_b", "BhaLumped": "Omega_b"}   # -> bit rotation signal
 
 
 @functools.cache
@@ -71,29 +93,25 @@ class CosimError(RuntimeError):
     """The system could not be set up or initialized; the message names the component."""
 
 
-def check_interface(name: str, fmu, md, unzip_dir: str) -> None:
+class _CallFailed(Exception):
+    """A hot FMI call of ``inst`` returned fmi2Discard or worse."""
+
+    def __init__(self, inst, call: str, status: int):
+        super().__init__(call, status)
+        self.inst, self.call, self.status = inst, call, status
+
+
+def check_interface(name: str, fmu, md) -> None:
     """Refuse a project FMU built from another version of its slave than the host imports.
 
     Python FMUs share the host's ``sys.modules``: when the host can import the project's
-    ``fmus`` package (as this master does), an FMU's entry module ``from fmus.x.slave
+    components (as this master does), an FMU's entry module ``from drillcosim.fmus.x.slave
     import Cls`` gets the host's class, not the copy in the FMU's resources.  If the FMU's
     modelDescription was generated from a different variable list, value references would
     point at other variables; the build's variables are compared with the class's here.
     """
-    import importlib
-    import importlib.util
-    import re
-
-    entry = Path(unzip_dir, "resources", "slavemodule.txt")
-    if not entry.is_file():
-        return
-    source = Path(unzip_dir, "resources", entry.read_text().strip() + ".py")
-    found = re.search(r"^from (\S+) import (\w+)$", source.read_text() if source.is_file() else "",
-                      re.MULTILINE)
-    if not found or importlib.util.find_spec(found.group(1).split(".")[0]) is None:
-        return
-    cls = getattr(importlib.import_module(found.group(1)), found.group(2), None)
-    if cls is None or not hasattr(cls, "variables"):
+    cls = project_slave(Path(fmu))
+    if cls is None:
         return
     ours = [(v.name, v.fmi_type, v.causality) for v in cls.variables]
     theirs = [(v.name, v.type, v.causality) for v in
@@ -102,7 +120,7 @@ def check_interface(name: str, fmu, md, unzip_dir: str) -> None:
         diff = next(f"{a} != {b}" for a, b in zip(ours + [None] * len(theirs),
                                                    theirs + [None] * len(ours)) if a != b)
         raise CosimError(f"component {name!r}: {fmu} was built from another version of "
-                         f"{found.group(1)} than this process imports (first difference: "
+                         f"{cls.__module__} than this process imports (first difference: "
                          f"{diff}); rebuild it with `drillcosim fmus build`")
 
 
@@ -111,18 +129,11 @@ def _hot_function(lib: ctypes.PyDLL, name: str):
     view of the library fmpy loaded (calls keep the GIL: a Python FMU takes it back on
     every call, so releasing it in between only costs time; the master is single-threaded).
     Called with ctypes objects of the exact C types: ``argtypes`` is not set, so there is
-    no argument conversion.  Returns the fmi2Status as an int (see :func:`_raise`)."""
+    no argument conversion.  Returns the fmi2Status as an int (the callers test
+    ``status > 1`` inline and raise :class:`_CallFailed`)."""
     f = getattr(lib, name)
     f.restype = ctypes.c_int
     return f
-
-
-def _raise(name: str, status: int) -> None:
-    """Raise fmpy's FMICallException for a hot call that returned a status worse than
-    fmi2Warning (the callers test ``status > 1`` inline)."""
-    from fmpy.fmi1 import FMICallException
-
-    raise FMICallException(function=name, status=status)
 
 
 class _Group:
@@ -160,7 +171,8 @@ class _Instance:
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         self._lib = ctypes.PyDLL(self.fmu.dll._name, handle=self.fmu.dll._handle)
-        self.log: list[tuple[int, str]] = []
+        self.log: collections.deque = collections.deque(maxlen=LOG_KEEP)   # (index, status, text)
+        self.n_logged = 0
         self.gets: list[_Group] = []
         self.sets: list[_Group] = []
         self.state = "loaded"   # loaded -> instantiated -> ... ; "error"/"fatal" after a failure
@@ -176,7 +188,9 @@ class _Instance:
         # to the last one registered, so it is not used: pythonfmu passes no arguments,
         # its messages only need '%%' turned back into '%'.
         def logger(env, instance, status, category, message):
-            self.log.append((status, message.decode("utf-8", "replace").replace("%%", "%")))
+            self.log.append((self.n_logged, status,
+                             message.decode("utf-8", "replace").replace("%%", "%")))
+            self.n_logged += 1
 
         callbacks = fmi2CallbackFunctions()
         callbacks.logger = fmi2CallbackLoggerTYPE(logger)
@@ -224,7 +238,7 @@ class _Instance:
         for g in self.gets:
             status = g.call(c, g.vrs, g.n, g.values)
             if status > 1:
-                _raise(g.name, status)
+                raise _CallFailed(self, g.name, status)
             if not g.direct:
                 values[g.slots] = g.view
         self.t_get += _time.perf_counter() - t
@@ -236,20 +250,20 @@ class _Instance:
             g.view[:] = values[g.slots]
             status = g.call(c, g.vrs, g.n, g.values)
             if status > 1:
-                _raise(g.name, status)
+                raise _CallFailed(self, g.name, status)
         self.t_set += _time.perf_counter() - t
 
     def do_step(self, t: float, h: float):
         t0 = _time.perf_counter()
         status = self._do_step(self._c, _c_double(t), _c_double(h), _FMI2_TRUE)
         if status > 1:
-            _raise("fmi2DoStep", status)
+            raise _CallFailed(self, "fmi2DoStep", status)
         self.t_step += _time.perf_counter() - t0
 
     def messages(self, since: int) -> str:
         """The log messages of status discard or worse from index ``since`` on (a run stops
         at the first failure, so in the stepping loop these are the failure's own)."""
-        text = [m for s, m in self.log[since:] if s >= 2]
+        text = [m for i, s, m in self.log if i >= since and s >= 2]
         return " | ".join(text) if text else "(no log message from the component)"
 
     def close(self):
@@ -265,128 +279,250 @@ class _Instance:
         self.state = "freed"
 
 
-def simulate(system: System | str | Path, progress: bool = False) -> RunResult:
+class _Run:
+    """One run of a system: its instances, the master's value vector and the checks."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.instances: dict[str, _Instance] = {}
+        self.unzip_dirs: dict[Path, str] = {}
+        self.stop_signal: list[str] = []   # names of SIGINT / SIGTERM received
+        self.bounce = self.backward = 0
+
+    def load(self) -> None:
+        """Extract each FMU once, refuse stale project FMUs, create the instances."""
+        from fmpy import extract, read_model_description
+
+        for comp in self.system.components:
+            if comp.fmu not in self.unzip_dirs:
+                self.unzip_dirs[comp.fmu] = extract(str(comp.fmu))
+            md = read_model_description(str(comp.fmu))
+            check_interface(comp.name, comp.fmu, md)
+            self.instances[comp.name] = _Instance(comp.name, md, self.unzip_dirs[comp.fmu])
+
+    def wire(self) -> tuple[dict[str, str], int]:
+        """Slots of the value vector (one block per component, its Real outputs first, read
+        in place; then the time), the port groups and what the record gathers; returns the
+        record's columns (name -> FMI type) and the number of watched signals gathered after
+        them (validity counters, not stored)."""
+        s = self.system
+        models = {c.name: c.model for c in s.components}
+        watched = [(c, v) for c, v in ((n, _BOUNCE.get(m)) for n, m in models.items()) if v]
+        watched += [(c, v) for c, v in ((n, _BACKWARD.get(m)) for n, m in models.items()) if v]
+        refs = [c.source for c in s.connections] + list(s.outputs) + watched
+        refs += [x.ref for x in s.limits]
+        slot: dict[tuple[str, str], int] = {}
+        for name, inst in self.instances.items():
+            mine = [ref for ref in refs if ref[0] == name]
+            for ref in sorted(mine, key=lambda r: inst.variables[r[1]].type != "Real"):
+                slot.setdefault(ref, len(slot))
+        self.time_slot = len(slot)
+        self.values = np.zeros(len(slot) + 1)
+        for name, inst in self.instances.items():
+            inst.add_groups("get", [(var, i) for (comp, var), i in slot.items() if comp == name],
+                            self.values)
+            inst.add_groups("set", [(c.target[1], slot[c.source])
+                                    for c in s.connections if c.target[0] == name], self.values)
+        columns = {"time": "Real"}
+        columns.update({".".join(o): self.instances[o[0]].variables[o[1]].type for o in s.outputs})
+        extra = [ref for ref in watched if ref not in s.outputs]
+        gathered = list(s.outputs) + extra
+        self.gather = np.array([self.time_slot] + [slot[r] for r in gathered], dtype=np.intp)
+        self.bounce_cols = [1 + gathered.index((c, v)) for c, v in watched if v == "d"]
+        self.backward_cols = [1 + gathered.index((c, v)) for c, v in watched if v == "Omega_b"]
+        self.bounds = [(slot[x.ref], x.lo, x.hi, x) for x in s.limits]
+        self.ordered = [self.instances[name] for name in s.order]
+        return columns, len(extra)
+
+    def count(self, block: np.ndarray, first_row: int) -> None:
+        """Add a chunk's bounce and backward rows to the counters (row 0, the initial
+        state, is no step)."""
+        from drillcosim.fmus.bitrock.stepper import in_bounce
+
+        steps = block[1:] if first_row == 0 else block
+        for j in self.bounce_cols:
+            self.bounce += int(np.count_nonzero(in_bounce(np.ascontiguousarray(steps[:, j]))))
+        for j in self.backward_cols:
+            self.backward += int(np.count_nonzero(steps[:, j] < 0.0))
+
+    def _call(self, inst: _Instance, what: str, fn, *args):
+        """An initialization call; a failure raises CosimError with the component's log."""
+        from fmpy.fmi1 import FMICallException
+
+        mark = inst.n_logged
+        try:
+            return fn(*args)
+        except (FMICallException, _CallFailed) as exc:
+            inst.state = {3: "error", 4: "fatal"}.get(exc.status, inst.state)
+            raise CosimError(f"component {inst.name!r} failed in {what} with fmi2"
+                             f"{_STATUS[exc.status].capitalize()}: {inst.messages(mark)}") from None
+
+    def initialize(self) -> None:
+        """Steps 1-3 of the module doc; the values hold the outputs at t_0 afterwards."""
+        s, values = self.system, self.values
+        for comp in s.components:
+            inst = self.instances[comp.name]
+            self._call(inst, "fmi2Instantiate", inst.instantiate)
+            self._call(inst, "fmi2SetupExperiment", inst.fmu.setupExperiment, None,
+                       s.start_time, s.start_time + s.n_steps * s.macro_step)
+            self._call(inst, "setting parameters", inst.set_start_values, comp.parameters)
+        for what, fn in (("fmi2EnterInitializationMode", lambda i: i.fmu.enterInitializationMode()),
+                         ("fmi2Get (initialization mode)", lambda i: i.get(values)),
+                         ("fmi2Set (initialization mode)", lambda i: i.set(values)),
+                         ("fmi2ExitInitializationMode", lambda i: i.fmu.exitInitializationMode()),
+                         ("fmi2Get", lambda i: i.get(values))):
+            for inst in self.ordered:
+                self._call(inst, what, fn, inst)
+        for inst in self.ordered:
+            inst.t_get = inst.t_set = 0.0
+        values[self.time_slot] = s.start_time
+
+    def step_loop(self, recorder: Recorder, bar) -> tuple[str, str]:
+        """Macro steps until the end, a failure, a bound or a signal: (status, message)."""
+        s, values, gather = self.system, self.values, self.gather
+        h, t0 = s.macro_step, s.start_time
+        ordered, bounds = self.ordered, self.bounds
+        gauss_seidel = s.algorithm == "gauss-seidel"
+        np.take(values, gather, out=recorder.next_row())
+        recorder.commit()
+        for k in range(s.n_steps):
+            if self.stop_signal:
+                return "interrupted", (f"interrupted by {self.stop_signal[0]} before the macro "
+                                       f"step from t = {t0 + k * h!r} s")
+            t = t0 + k * h
+            try:
+                if gauss_seidel:
+                    for inst in ordered:
+                        inst.set(values)
+                        inst.do_step(t, h)
+                        inst.get(values)
+                else:
+                    for inst in ordered:
+                        inst.set(values)
+                    for inst in ordered:
+                        inst.do_step(t, h)
+                    for inst in ordered:
+                        inst.get(values)
+            except _CallFailed as exc:
+                return "failed", self._failure(exc, t, k)
+            values[self.time_slot] = t0 + (k + 1) * h
+            np.take(values, gather, out=recorder.next_row())
+            recorder.commit()
+            for i, lo, hi, limit in bounds:
+                if not lo <= values[i] <= hi:
+                    return "out_of_bounds", _bound_text(limit, values[i], t0 + (k + 1) * h)
+            bar.update(1)
+        return "ok", ""
+
+    def _failure(self, exc: _CallFailed, t: float, k: int) -> str:
+        inst = exc.inst
+        inst.state = {3: "error", 4: "fatal"}.get(exc.status, inst.state)
+        call = exc.call
+        if call == "fmi2DoStep":
+            call = f"fmi2DoStep from t = {t!r} s (macro step {k}, h = {self.system.macro_step!r} s)"
+        return (f"component {inst.name!r} failed in {call} with fmi2"
+                f"{_STATUS[exc.status].capitalize()}: {inst.messages(0)}")
+
+    def timing(self, wall: float) -> dict:
+        timing = {i.name: dict(do_step=i.t_step, get=i.t_get, set=i.t_set) for i in self.ordered}
+        timing["total"] = wall
+        return timing
+
+    def close(self) -> None:
+        for inst in self.instances.values():
+            inst.close()
+        for d in self.unzip_dirs.values():
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def _bound_text(limit, value: float, t: float) -> str:
+    comp, var = limit.ref
+    return (f"component {comp!r}: output {var} = {float(value)!r} at t = {t!r} s is outside its bound "
+            f"[{limit.lo!r}, {limit.hi!r}] ({limit.why}); rows kept up to t = {t!r} s")
+
+
+@contextlib.contextmanager
+def _interruptible(flag: list):
+    """SIGINT / SIGTERM append their name to ``flag`` (the loop stops before its next macro
+    step; a second SIGINT raises KeyboardInterrupt); SIGXFSZ is ignored, so a file-size
+    limit is a write error, not death.  Only in the main thread, where signals arrive."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        flag.append(signal.Signals(signum).name)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        for sig, previous in old.items():
+            signal.signal(sig, previous)
+
+
+def simulate(system: System | str | Path, progress: bool = False, out_dir=None,
+             chunk_rows: int = CHUNK_ROWS) -> RunResult:
     """Run a system (a :class:`System` or a system file) and return its record.
 
-    A failing component ends the run early with ``status = "failed"``; setup and
-    initialization failures raise :class:`CosimError`.
+    With ``out_dir`` the record streams there chunk by chunk (memory bounded by a chunk;
+    the result then holds no arrays, :func:`drillcosim.cosim.records.read_results` reads
+    them); without, it is kept in memory.  The run's end is its status (module doc);
+    setup and initialization failures raise :class:`CosimError`, an unwritable folder
+    :class:`drillcosim.cosim.records.RecordError`.
     """
-    from fmpy import extract, read_model_description
-    from fmpy.fmi1 import FMICallException
     from tqdm import tqdm
 
     if not isinstance(system, System):
         system = load_system(system)
     init_numba_in_host()
-    h, t0, n = system.macro_step, system.start_time, system.n_steps
-    unzip_dirs: dict[Path, str] = {}
-    instances: dict[str, _Instance] = {}
-    metadata = dict(system=system.describe())
+    run = _Run(system)
+    recorder = None
+    wall = _time.perf_counter()
     try:
-        for comp in system.components:
-            if comp.fmu not in unzip_dirs:
-                unzip_dirs[comp.fmu] = extract(str(comp.fmu))
-            md = read_model_description(str(comp.fmu))
-            check_interface(comp.name, comp.fmu, md, unzip_dirs[comp.fmu])
-            instances[comp.name] = _Instance(comp.name, md, unzip_dirs[comp.fmu])
-
-        # Slots of the master's value vector: every connected or recorded output.
-        # One block per component, its Real outputs first (read into the block directly).
-        refs = [c.source for c in system.connections] + list(system.outputs)
-        slot: dict[tuple[str, str], int] = {}
-        for name, inst in instances.items():
-            mine = [ref for ref in refs if ref[0] == name]
-            for ref in sorted(mine, key=lambda r: inst.variables[r[1]].type != "Real"):
-                slot.setdefault(ref, len(slot))
-        values = np.zeros(len(slot))
-        for name, inst in instances.items():
-            inst.add_groups("get", [(var, s) for (comp, var), s in slot.items() if comp == name],
-                            values)
-            inst.add_groups("set", [(c.target[1], slot[c.source])
-                                    for c in system.connections if c.target[0] == name], values)
-        record_slots = np.array([slot[o] for o in system.outputs], dtype=np.intp)
-        record = np.full((n + 1, len(record_slots)), np.nan)
-        ordered = [instances[name] for name in system.order]
-
-        def call(inst: _Instance, what: str, fn, *args):
-            mark = len(inst.log)
+        run.load()
+        columns, hidden = run.wire()
+        recorder = Recorder(columns, out_dir, chunk_rows, on_flush=run.count, hidden=hidden)
+        with _interruptible(run.stop_signal):
             try:
-                return fn(*args)
-            except FMICallException as exc:
-                inst.state = {3: "error", 4: "fatal"}.get(exc.status, inst.state)
-                raise CosimError(f"component {inst.name!r} failed in {what} with fmi2"
-                                 f"{_STATUS[exc.status].capitalize()}: {inst.messages(mark)}") from None
-
-        # Initialization.
-        for comp in system.components:
-            inst = instances[comp.name]
-            call(inst, "fmi2Instantiate", inst.instantiate)
-            call(inst, "fmi2SetupExperiment", inst.fmu.setupExperiment, None, t0, t0 + n * h)
-            call(inst, "setting parameters", inst.set_start_values, comp.parameters)
-        for inst in ordered:
-            call(inst, "fmi2EnterInitializationMode", inst.fmu.enterInitializationMode)
-        for inst in ordered:
-            call(inst, "fmi2Get (initialization mode)", inst.get, values)
-        for inst in ordered:
-            call(inst, "fmi2Set (initialization mode)", inst.set, values)
-        for inst in ordered:
-            call(inst, "fmi2ExitInitializationMode", inst.fmu.exitInitializationMode)
-        for inst in ordered:
-            call(inst, "fmi2Get", inst.get, values)
-            inst.t_get = inst.t_set = 0.0
-        record[0] = values[record_slots]
-
-        # Macro steps.
-        status, message, done = "ok", "", n
-        gauss_seidel = system.algorithm == "gauss-seidel"
-        wall = _time.perf_counter()
-        with tqdm(total=n, unit="step", disable=not progress, desc=Path(system.source).name) as bar:
-            for k in range(n):
-                t = t0 + k * h
-                try:   # ``inst`` and ``what`` name the call in progress
-                    if gauss_seidel:
-                        for inst in ordered:
-                            what = "set"
-                            inst.set(values)
-                            what = "step"
-                            inst.do_step(t, h)
-                            what = "get"
-                            inst.get(values)
-                    else:
-                        what = "set"
-                        for inst in ordered:
-                            inst.set(values)
-                        what = "step"
-                        for inst in ordered:
-                            inst.do_step(t, h)
-                        what = "get"
-                        for inst in ordered:
-                            inst.get(values)
-                except FMICallException as exc:
-                    inst.state = {3: "error", 4: "fatal"}.get(exc.status, inst.state)
-                    call_name = {"set": "fmi2SetReal/Integer/Boolean", "get": "fmi2Get",
-                                 "step": f"fmi2DoStep from t = {t!r} s (macro step {k}, h = {h!r} s)"}
-                    status, done = "failed", k
-                    message = (f"component {inst.name!r} failed in {call_name[what]} with fmi2"
-                               f"{_STATUS[exc.status].capitalize()}: {inst.messages(0)}")
-                    break
-                record[k + 1] = values[record_slots]
-                bar.update(1)
-        timing = {i.name: dict(do_step=i.t_step, get=i.t_get, set=i.t_set) for i in ordered}
-        timing["total"] = _time.perf_counter() - wall
+                run.initialize()
+            except CosimError as exc:
+                recorder.close(dict(system=system.describe(), status="failed", message=str(exc),
+                                    rows=0, timing={}))
+                raise
+            wall = _time.perf_counter()
+            with tqdm(total=system.n_steps, unit="step", disable=not progress,
+                      desc=Path(system.source).name) as bar:
+                try:
+                    status, message = run.step_loop(recorder, bar)
+                    recorder.flush()
+                except RecordError as exc:
+                    status, message = "failed", f"{exc}; rows kept: {recorder.rows}"
+                except KeyboardInterrupt:
+                    status, message = "interrupted", "interrupted by a second SIGINT"
+                    recorder.flush()
     finally:
-        for inst in instances.values():
-            inst.close()
-        for d in unzip_dirs.values():
-            shutil.rmtree(d, ignore_errors=True)
+        run.close()
+    return _finish(run, recorder, status, message, _time.perf_counter() - wall)
 
-    kinds = {o: instances[o[0]].variables[o[1]].type for o in system.outputs}
-    dtype = {"Real": float, "Integer": np.int64, "Boolean": bool}
-    columns = {".".join(o): record[: done + 1, j].astype(dtype[kinds[o]])
-               for j, o in enumerate(system.outputs)}
-    times = t0 + np.arange(done + 1) * h
-    return RunResult(time=times, values=columns, status=status, message=message,
-                     metadata=metadata, timing=timing)
+
+def _finish(run: _Run, recorder: Recorder, status: str, message: str, wall: float) -> RunResult:
+    """Close the record with the run's metadata and return the result."""
+    meta = dict(system=run.system.describe(), bounce_steps=run.bounce,
+                backward_steps=run.backward, rows=recorder.rows)
+    timing = run.timing(wall)
+    result = RunResult(np.zeros(0), {}, status, message, meta, timing, path=recorder.out)
+    try:
+        recorder.close(result.meta())
+    except RecordError as exc:
+        result.status, result.message = "failed", f"{message}; {exc}".lstrip("; ")
+    if recorder.out is None:
+        columns = recorder.columns()
+        result.time = columns.pop("time")
+        result.values = columns
+    return result
 
 
 def format_timing(timing: dict) -> str:

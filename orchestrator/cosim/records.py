@@ -1,10 +1,14 @@
 """A run's record: the recorded outputs on the macro grid, status and metadata, on disk.
 
-:func:`write_results` writes ``results.parquet`` (pyarrow; the metadata is stored in
-the Parquet schema under the key ``drillcosim``), ``results.csv`` (first column
-``time``, then one column per ``component.variable``, as FMI tools read it; floats in
-shortest round-trip form) and ``metadata.json`` (the same metadata, for people).
-A failed run is written the same way, with the rows it completed and its status.
+An output folder holds ``results.parquet`` (pyarrow; one row group per chunk, the
+metadata in the file's key-value metadata under ``drillcosim``), ``results.csv`` (first
+column ``time``, then one column per ``component.variable``, as FMI tools read it;
+floats in shortest round-trip form) and ``metadata.json`` (the same metadata, for
+people).  :class:`Recorder` collects rows in a preallocated chunk and, given a folder,
+appends each full chunk to both files, so a run's memory is bounded by one chunk
+whatever its length; without a folder it keeps the chunks in memory, up to
+:data:`MEMORY_VALUES` values.  A failed or interrupted run is written the same way,
+with the rows it completed and its status.
 """
 from __future__ import annotations
 
@@ -16,15 +20,27 @@ from typing import Any
 import numpy as np
 
 _META_KEY = b"drillcosim"
+CHUNK_ROWS = 8192
+"""Rows per chunk (Parquet row group); chosen: ~1 MB for 17 columns, a few seconds of a
+chapter-5 run at the PDE step, so a stop loses at most that much of an unwritten tail."""
+MEMORY_VALUES = 2 ** 26
+"""Most values an in-memory record holds (512 MiB of float64); chosen: a few times a
+chapter-5 study run, far below this machine's memory.  Longer runs stream to a folder."""
+_DTYPES = {"Real": np.float64, "Integer": np.int64, "Boolean": np.bool_}
+
+
+class RecordError(RuntimeError):
+    """The record cannot be written (folder, disk) or kept (memory bound)."""
 
 
 @dataclass
 class RunResult:
-    """Recorded outputs at t_k = t0 + k h (k = 0 .. len(time) - 1), status and metadata.
+    """Recorded outputs at t_k = t0 + k h (k = 0 .. rows - 1), status and metadata.
 
-    ``status`` is "ok" or "failed"; ``message`` says what failed (component, FMI call,
-    time, the component's log).  ``timing`` maps component -> seconds spent in
-    doStep / get / set calls (plus "total" wall time of the stepping loop).
+    ``status`` is "ok", "failed", "out_of_bounds" or "interrupted"; ``message`` says why
+    (component, FMI call, time, cause).  ``timing`` maps component -> seconds spent in
+    doStep / get / set calls (plus "total" wall time of the stepping loop).  A run streamed
+    to a folder (``path``) holds no arrays: :func:`read_results` reads them back.
     """
 
     time: np.ndarray
@@ -33,46 +49,211 @@ class RunResult:
     message: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
     timing: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
 
+    @property
+    def rows(self) -> int:
+        return int(self.metadata.get("rows", len(self.time)))
+
+    @property
+    def valid(self) -> bool:
+        """Completed, with no step in bit bounce and none turning backwards (the regimes
+        the rate-independent laws exclude), as the solvers and the master count them."""
+        return (self.ok and not self.metadata.get("bounce_steps", 0)
+                and not self.metadata.get("backward_steps", 0))
+
+    @property
+    def verdict(self) -> str:
+        """One line: "valid", or why the run is not (its status, or the counters)."""
+        if not self.ok:
+            return f"not valid: status {self.status}"
+        if self.valid:
+            return "valid"
+        return (f"not valid: {self.metadata.get('bounce_steps', 0)} steps in bit bounce "
+                f"(d < 0), {self.metadata.get('backward_steps', 0)} steps turning backwards "
+                f"(Omega_b < 0); outside the validity of the rate-independent laws")
+
     def meta(self) -> dict[str, Any]:
         """Everything but the arrays, as plain data."""
-        return dict(self.metadata, status=self.status, message=self.message, timing=self.timing)
+        return dict(self.metadata, status=self.status, message=self.message,
+                    verdict=self.verdict, timing=self.timing)
+
+
+class Recorder:
+    """Rows of float64 values in a preallocated chunk, flushed to disk or memory when full.
+
+    ``columns`` maps name -> FMI type ("Real", "Integer", "Boolean"): the values are
+    stored as float64 in the chunk and cast when flushed.  ``hidden`` more float64
+    columns follow them in the chunk, seen by ``on_flush(chunk, first_row)`` (called with
+    every full or final chunk first) but not stored.  ``out_dir`` None keeps the record
+    in memory (bounded by :data:`MEMORY_VALUES`, :class:`RecordError` beyond).
+    """
+
+    def __init__(self, columns: dict[str, str], out_dir=None, chunk_rows: int = CHUNK_ROWS,
+                 on_flush=None, hidden: int = 0):
+        if not isinstance(chunk_rows, int) or chunk_rows < 1:
+            raise ValueError(f"chunk_rows = {chunk_rows!r} must be an integer >= 1")
+        self.names, self.kinds = list(columns), list(columns.values())
+        self.chunk = np.zeros((chunk_rows, len(self.names) + hidden))
+        self.row_views = list(self.chunk)   # one view per row, made once
+        self.fill = 0
+        self.rows = 0   # rows flushed
+        self.on_flush = on_flush
+        self.out = None if out_dir is None else Path(out_dir)
+        self._memory: list[np.ndarray] = []
+        self._parquet = self._csv = None
+        if self.out is not None:
+            self._open()
+
+    def _open(self) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self._schema = pa.schema([(n, pa.from_numpy_dtype(_DTYPES[k]))
+                                      for n, k in zip(self.names, self.kinds)])
+            self._parquet = pq.ParquetWriter(self.out / "results.parquet", self._schema)
+            self._csv = open(self.out / "results.csv", "w")
+            self._csv.write(",".join(f'"{name}"' for name in self.names) + "\n")
+        except OSError as exc:
+            self.close()
+            raise RecordError(f"cannot write results to {self.out}: {exc}") from None
+
+    def next_row(self) -> np.ndarray:
+        """The chunk row to fill next (flushing a full chunk first)."""
+        if self.fill == len(self.chunk):
+            self.flush()
+        return self.row_views[self.fill]
+
+    def commit(self) -> None:
+        """The row from :meth:`next_row` is complete."""
+        self.fill += 1
+
+    def extend(self, block: np.ndarray) -> None:
+        """Append rows (an array of shape (rows, columns)), chunk by chunk."""
+        done = 0
+        while done < len(block):
+            if self.fill == len(self.chunk):
+                self.flush()
+            n = min(len(block) - done, len(self.chunk) - self.fill)
+            self.chunk[self.fill: self.fill + n] = block[done: done + n]
+            self.fill += n
+            done += n
+
+    def flush(self) -> None:
+        """Hand the filled rows to ``on_flush`` and to disk or memory."""
+        if not self.fill:
+            return
+        if self.on_flush is not None:
+            self.on_flush(self.chunk[: self.fill], self.rows)
+        block = self.chunk[: self.fill, : len(self.names)]
+        if self.out is None:
+            if (self.rows + self.fill) * len(self.names) > MEMORY_VALUES:
+                raise RecordError(f"the in-memory record would exceed {MEMORY_VALUES} values; "
+                                  f"give an output folder to stream it to disk")
+            self._memory.append(block.copy())
+        else:
+            self._write(block)
+        self.rows += self.fill
+        self.fill = 0
+
+    def _write(self, block: np.ndarray) -> None:
+        import pyarrow as pa
+
+        columns = [block[:, j].astype(_DTYPES[k]) for j, k in enumerate(self.kinds)]
+        try:
+            self._parquet.write_table(pa.Table.from_arrays(columns, schema=self._schema))
+            self._csv.write(_csv_rows(columns))
+            self._csv.flush()
+        except OSError as exc:
+            raise RecordError(f"writing results to {self.out} failed after {self.rows} "
+                              f"rows: {exc}") from None
+
+    def close(self, meta: dict | None = None) -> None:
+        """Close the files (the Parquet footer carries ``meta``); write metadata.json."""
+        text = json.dumps(meta or {}, indent=2, default=str)
+        errors = []
+        if self._parquet is not None:
+            try:
+                self._parquet.add_key_value_metadata({_META_KEY: text.encode()})
+                self._parquet.close()
+            except OSError as exc:
+                errors.append(f"results.parquet: {exc}")
+            self._parquet = None
+        if self._csv is not None:
+            try:
+                self._csv.close()
+            except OSError as exc:
+                errors.append(f"results.csv: {exc}")
+            self._csv = None
+        if self.out is not None and meta is not None:
+            try:
+                (self.out / "metadata.json").write_text(text + "\n")
+            except OSError as exc:
+                errors.append(f"metadata.json: {exc}")
+        if errors:
+            raise RecordError(f"closing the record in {self.out} failed: " + "; ".join(errors))
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The in-memory record, column by column in its own type."""
+        data = np.concatenate(self._memory) if self._memory else np.zeros((0, len(self.names)))
+        return {n: data[:, j].astype(_DTYPES[k]) for j, (n, k) in enumerate(zip(self.names,
+                                                                                 self.kinds))}
+
+
+def _csv_rows(columns: list[np.ndarray]) -> str:
+    text = [list(map(repr, c.tolist())) if c.dtype.kind == "f" else list(map(str, c.astype(int).tolist()))
+            for c in columns]
+    return "".join(",".join(row) + "\n" for row in zip(*text))
 
 
 def write_results(result: RunResult, out_dir) -> dict[str, Path]:
-    """Write the Parquet, CSV and JSON files of ``result`` into ``out_dir``; return their paths."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
+    """Write the Parquet, CSV and JSON files of an in-memory ``result`` into ``out_dir``;
+    return their paths."""
+    kinds = {"time": "Real"}
+    kinds.update({name: {"f": "Real", "b": "Boolean"}.get(np.asarray(v).dtype.kind, "Integer")
+                  for name, v in result.values.items()})
+    recorder = Recorder(kinds, out_dir)
+    recorder.extend(np.column_stack([np.asarray(result.time, dtype=float),
+                                     *[np.asarray(v, dtype=float) for v in result.values.values()]]))
+    recorder.flush()
+    recorder.close(dict(result.meta(), rows=len(result.time)))
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    meta = json.dumps(result.meta(), indent=2, default=str)
-    columns = {"time": np.asarray(result.time, dtype=float), **result.values}
-    table = pa.table(columns).replace_schema_metadata({_META_KEY: meta.encode()})
-    paths = dict(parquet=out / "results.parquet", csv=out / "results.csv", json=out / "metadata.json")
-    pq.write_table(table, paths["parquet"])
-    with open(paths["csv"], "w") as f:
-        f.write(",".join(f'"{name}"' for name in columns) + "\n")
-        for row in zip(*(np.asarray(c).tolist() for c in columns.values())):
-            f.write(",".join(repr(v) if isinstance(v, float) else str(int(v)) for v in row) + "\n")
-    paths["json"].write_text(meta + "\n")
-    return paths
+    return dict(parquet=out / "results.parquet", csv=out / "results.csv", json=out / "metadata.json")
 
 
-def read_results(path) -> RunResult:
-    """Read a run written by :func:`write_results` (its folder or its Parquet file)."""
+def read_results(path, columns=None, t_min: float | None = None) -> RunResult:
+    """Read a run written by :class:`Recorder` or :func:`write_results` (its folder or its
+    Parquet file): every column or only ``columns``, every row or only t >= ``t_min``
+    (row groups before t_min are skipped unread)."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     path = Path(path)
     if path.is_dir():
         path = path / "results.parquet"
-    table = pq.read_table(path)
-    meta = json.loads(table.schema.metadata[_META_KEY])
-    columns = {name: table.column(name).to_numpy() for name in table.column_names}
-    time = columns.pop("time")
-    return RunResult(time=time, values=columns, status=meta.pop("status"), message=meta.pop("message"),
+    source = pq.ParquetFile(path)
+    meta = json.loads(source.metadata.metadata[_META_KEY])
+    names = None if columns is None else ["time", *[c for c in columns if c != "time"]]
+    groups = []
+    for i in range(source.num_row_groups):
+        stats = source.metadata.row_group(i).column(0).statistics
+        if t_min is not None and stats is not None and stats.has_min_max and stats.max < t_min:
+            continue
+        groups.append(source.read_row_group(i, columns=names))
+    table = pa.concat_tables(groups) if groups else source.schema_arrow.empty_table()
+    if names is not None and not groups:
+        table = table.select(names)
+    data = {name: table.column(name).to_numpy() for name in table.column_names}
+    time = data.pop("time")
+    if t_min is not None:
+        keep = time >= t_min
+        time, data = time[keep], {k: v[keep] for k, v in data.items()}
+    meta.pop("verdict", None)
+    return RunResult(time=time, values=data, status=meta.pop("status"), message=meta.pop("message"),
                      timing=meta.pop("timing"), metadata=meta)

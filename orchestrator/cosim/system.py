@@ -12,24 +12,33 @@ A system file is TOML::
         ["pipe.W_L", "bha.W_L"],  # [from output, to input]
         ["bha.V_L", "pipe.V_L"],
     ]
+    limits = { "bitrock.d" = [-0.1, 0.1] }   # optional state bounds of Real outputs
 
     [components.pipe]
     fmu = "build/fmus/DrillPipe.fmu"     # relative to the system file
     parameters = { L = 1000.0 }          # parameters and input start values, by variable name
 
 The drill-string files list pipe, bitrock, bha in that order, the Gauss-Seidel order
-of Algorithm 5.1.  Everything is checked against the FMUs' model descriptions; each
-problem raises :class:`SystemFileError` naming the file, the field and what is
-allowed.  The macro grid is t_k = start_time + k * macro_step, k = 0..n_steps, with
-n_steps = round((stop_time - start_time) / macro_step); a ratio further than 1e-9
-(relative) from an integer is an error, so the last grid point is stop_time up to
-round-off.
+of Algorithm 5.1.  Everything is checked against the FMUs' model descriptions (and
+their min / max attributes); each problem raises :class:`SystemFileError` naming the
+file, the field and what is allowed.  A project FMU whose slave class the host imports
+also gets its parameters checked by the component's own validation (the stepper its
+exitInitializationMode would build), so a bad value is reported here, with file,
+component, key, value and range, not as an fmi2Error at initialization.
+
+The macro grid is t_k = start_time + k * macro_step, k = 0..n_steps, with n_steps =
+round((stop_time - start_time) / macro_step); a ratio further than 1e-9 (relative)
+from an integer is an error, so the last grid point is stop_time up to round-off.
+A BitRock component gets the default bound |d| <= bit.a (:data:`DEFAULT_LIMITS`).
 """
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import math
 import re
 import tomllib
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,11 +47,21 @@ from drillcosim.fmus.common.validation import ParameterError
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 _TOP_KEYS = {"start_time", "stop_time", "macro_step", "algorithm", "order", "outputs",
-             "connections", "components"}
+             "connections", "components", "limits"}
 _COMPONENT_KEYS = {"fmu", "parameters"}
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _CONNECTABLE = ("Real", "Integer", "Boolean")
 _PY_TYPES = {"Real": (float, int), "Integer": (int,), "Boolean": (bool,), "String": (str,)}
+_CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+_ENTRY = re.compile(r"^from (\S+) import (\w+)$", re.MULTILINE)
+_FIELD = re.compile(r"^(\w+)\.([\w.]+) = ")
+
+DEFAULT_LIMITS = {
+    "BitRock": ("d", "bit.a", "chosen: |d| <= bit radius a; a depth of cut per revolution "
+                "beyond the bit's radius (nominal ~1 mm, Fig. 5.11) is no drilling regime of "
+                "the laws 5.8, 5.11: a diverging coupling, or the bit far off bottom"),
+}
+"""Model identifier -> (output, parameter giving its bound b, why): |output| <= b."""
 
 
 class SystemFileError(ParameterError):
@@ -51,11 +70,12 @@ class SystemFileError(ParameterError):
 
 @dataclass(frozen=True)
 class Component:
-    """One FMU instance: its name, FMU file and parameter / input-start values."""
+    """One FMU instance: its name, FMU file, parameter / input-start values, model identifier."""
 
     name: str
     fmu: Path
     parameters: dict[str, Any] = field(default_factory=dict)
+    model: str = ""
 
 
 @dataclass(frozen=True)
@@ -64,6 +84,16 @@ class Connection:
 
     source: tuple[str, str]
     target: tuple[str, str]
+
+
+@dataclass(frozen=True)
+class Limit:
+    """Bound lo <= component.variable <= hi of a Real output, checked every macro step."""
+
+    ref: tuple[str, str]
+    lo: float
+    hi: float
+    why: str = "system file"
 
 
 @dataclass(frozen=True)
@@ -80,6 +110,7 @@ class System:
     order: tuple[str, ...]
     outputs: tuple[tuple[str, str], ...]
     source: str = "<dict>"
+    limits: tuple[Limit, ...] = ()
 
     def component(self, name: str) -> Component:
         return next(c for c in self.components if c.name == name)
@@ -92,7 +123,8 @@ class System:
                     components={c.name: dict(fmu=str(c.fmu), parameters=dict(c.parameters))
                                 for c in self.components},
                     connections=[[".".join(c.source), ".".join(c.target)] for c in self.connections],
-                    outputs=[".".join(o) for o in self.outputs])
+                    outputs=[".".join(o) for o in self.outputs],
+                    limits={".".join(x.ref): [x.lo, x.hi, x.why] for x in self.limits})
 
 
 def load_system(path) -> System:
@@ -100,9 +132,41 @@ def load_system(path) -> System:
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise SystemFileError(f"{path}: cannot read the system file: {exc}") from None
     return parse_system(data, base_dir=path.parent, source=str(path))
+
+
+def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
+    """Validate a system description given as plain data (what :func:`load_system` reads).
+
+    FMU paths are relative to ``base_dir``.
+    """
+    where = source
+    if not isinstance(data, dict):
+        raise SystemFileError(f"{where}: a system description is a table, got {type(data).__name__}")
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise SystemFileError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
+    start, stop, h, n_steps = _macro_grid(where, data)
+    algorithm = data.get("algorithm", "gauss-seidel")
+    if algorithm not in ALGORITHMS:
+        raise SystemFileError(f"{where}: algorithm = {algorithm!r} is not allowed; choose one of {list(ALGORITHMS)}")
+    components, variables = _components(where, data.get("components"), Path(base_dir))
+    connections = _connections(where, data.get("connections", []), variables)
+    connected = {c.target for c in connections}
+    for comp in components:
+        _check_parameters(f"{where}: components.{comp.name}.parameters", comp,
+                          variables[comp.name], connected)
+        _check_with_component(where, comp)
+    names = [c.name for c in components]
+    order = data.get("order", names)
+    if not isinstance(order, list) or sorted(map(str, order)) != sorted(names):
+        raise SystemFileError(f"{where}: order = {order!r} must list each component once: {names}")
+    outputs = _outputs(where, data, names, variables)
+    limits = _limits(where, data.get("limits", {}), components, variables)
+    return System(tuple(components), tuple(connections), start, stop, h, n_steps, algorithm,
+                  tuple(order), tuple(outputs), source, tuple(limits))
 
 
 def _number(where: str, value, name: str) -> float:
@@ -111,58 +175,36 @@ def _number(where: str, value, name: str) -> float:
     return float(value)
 
 
-def _ref(where: str, field_name: str, text, variables: dict[str, dict]) -> tuple[str, Any]:
-    """Split "component.variable" and look it up; return ((component, variable), model variable)."""
-    if not isinstance(text, str) or "." not in text:
-        raise SystemFileError(f"{where}: {field_name} = {text!r} is not of the form 'component.variable'")
-    comp, var = text.split(".", 1)
-    if comp not in variables:
-        raise SystemFileError(f"{where}: {field_name} = {text!r} names an unknown component "
-                              f"{comp!r}; components are {sorted(variables)}")
-    if var not in variables[comp]:
-        raise SystemFileError(f"{where}: {field_name} = {text!r}: component {comp!r} has no "
-                              f"variable {var!r}; it has {sorted(variables[comp])}")
-    return (comp, var), variables[comp][var]
-
-
-def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
-    """Validate a system description given as plain data (what :func:`load_system` reads).
-
-    FMU paths are relative to ``base_dir``.
-    """
-    from fmpy import read_model_description
-
-    where = source
-    unknown = set(data) - _TOP_KEYS
-    if unknown:
-        raise SystemFileError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
-
+def _macro_grid(where: str, data: dict) -> tuple[float, float, float, int]:
+    """start_time, stop_time, macro_step and the number of macro steps (module doc)."""
     start = _number(where, data.get("start_time", 0.0), "start_time")
-    if "stop_time" not in data:
-        raise SystemFileError(f"{where}: stop_time is missing")
+    for key in ("stop_time", "macro_step"):
+        if key not in data:
+            raise SystemFileError(f"{where}: {key} is missing")
     stop = _number(where, data["stop_time"], "stop_time")
-    if "macro_step" not in data:
-        raise SystemFileError(f"{where}: macro_step is missing")
     h = _number(where, data["macro_step"], "macro_step")
     if h <= 0.0:
         raise SystemFileError(f"{where}: macro_step = {h!r} is outside the allowed range (0, inf)")
     if stop <= start:
         raise SystemFileError(f"{where}: stop_time = {stop!r} must be greater than start_time = {start!r}")
     ratio = (stop - start) / h
+    if not math.isfinite(ratio):
+        raise SystemFileError(f"{where}: (stop_time - start_time) / macro_step = {ratio!r} is not finite")
     n_steps = round(ratio)
     if n_steps < 1 or abs(ratio - n_steps) > 1e-9 * max(1.0, ratio):
         raise SystemFileError(f"{where}: stop_time - start_time = {stop - start!r} s is not a whole "
                               f"number of macro steps macro_step = {h!r} s ({ratio!r} steps)")
+    return start, stop, h, n_steps
 
-    algorithm = data.get("algorithm", "gauss-seidel")
-    if algorithm not in ALGORITHMS:
-        raise SystemFileError(f"{where}: algorithm = {algorithm!r} is not allowed; choose one of {list(ALGORITHMS)}")
 
-    raw_components = data.get("components")
-    if not isinstance(raw_components, dict) or not raw_components:
+def _components(where: str, raw, base_dir: Path) -> tuple[list[Component], dict[str, dict]]:
+    """The components and, per component, its model variables by name."""
+    from fmpy import read_model_description
+
+    if not isinstance(raw, dict) or not raw:
         raise SystemFileError(f"{where}: [components] is missing or empty")
     components, variables, descriptions = [], {}, {}
-    for name, spec in raw_components.items():
+    for name, spec in raw.items():
         cw = f"{where}: components.{name}"
         if not _NAME.match(name):
             raise SystemFileError(f"{cw}: the component name must be an identifier (letters, digits, _)")
@@ -173,7 +215,7 @@ def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
             raise SystemFileError(f"{cw}: unknown key(s) {sorted(bad)}; allowed: {sorted(_COMPONENT_KEYS)}")
         if not isinstance(spec.get("fmu"), str):
             raise SystemFileError(f"{cw}.fmu is missing or not a path string")
-        fmu = (Path(base_dir) / spec["fmu"]).resolve()
+        fmu = (base_dir / spec["fmu"]).resolve()
         if not fmu.is_file():
             raise SystemFileError(f"{cw}.fmu = {spec['fmu']!r}: no such file {fmu}")
         if fmu not in descriptions:
@@ -188,13 +230,30 @@ def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
         params = spec.get("parameters", {})
         if not isinstance(params, dict):
             raise SystemFileError(f"{cw}.parameters must be a table of variable = value")
-        components.append(Component(name, fmu, dict(params)))
+        components.append(Component(name, fmu, dict(params), md.coSimulation.modelIdentifier))
+    return components, variables
 
-    connections, connected_inputs = [], set()
-    raw_connections = data.get("connections", [])
-    if not isinstance(raw_connections, list):
+
+def _ref(where: str, field_name: str, text, variables: dict[str, dict]) -> tuple[tuple[str, str], Any]:
+    """Split "component.variable" and look it up; return ((component, variable), model variable)."""
+    if not isinstance(text, str) or "." not in text:
+        raise SystemFileError(f"{where}: {field_name} = {text!r} is not of the form 'component.variable'")
+    comp, var = text.split(".", 1)
+    if comp not in variables:
+        raise SystemFileError(f"{where}: {field_name} = {text!r} names an unknown component "
+                              f"{comp!r}; components are {sorted(variables)}")
+    if var not in variables[comp]:
+        raise SystemFileError(f"{where}: {field_name} = {text!r}: component {comp!r} has no "
+                              f"variable {var!r}; it has {sorted(variables[comp])}")
+    return (comp, var), variables[comp][var]
+
+
+def _connections(where: str, raw, variables: dict[str, dict]) -> list[Connection]:
+    """The [output, input] pairs: causality, equal connectable types, each input once."""
+    if not isinstance(raw, list):
         raise SystemFileError(f"{where}: connections must be a list of [output, input] pairs")
-    for i, pair in enumerate(raw_connections):
+    connections, connected = [], set()
+    for i, pair in enumerate(raw):
         cw = f"{where}: connections[{i}]"
         if not (isinstance(pair, list) and len(pair) == 2):
             raise SystemFileError(f"{cw} = {pair!r} is not an [output, input] pair")
@@ -207,50 +266,132 @@ def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
         if sv.type != dv.type or sv.type not in _CONNECTABLE:
             raise SystemFileError(f"{cw}: cannot connect {sv.type} {pair[0]!r} to {dv.type} "
                                   f"{pair[1]!r}; connect Real, Integer or Boolean of equal type")
-        if dst in connected_inputs:
+        if dst in connected:
             raise SystemFileError(f"{cw}: input {pair[1]!r} is already connected")
-        connected_inputs.add(dst)
+        connected.add(dst)
         connections.append(Connection(src, dst))
+    return connections
 
+
+def _check_parameters(where: str, comp: Component, variables: dict, connected: set) -> None:
+    """Each value names a parameter or unconnected input, has its type and is inside the
+    model description's min / max."""
+    for var, value in comp.parameters.items():
+        cw = f"{where}.{var}"
+        if var not in variables:
+            raise SystemFileError(f"{cw}: component {comp.name!r} has no variable {var!r}; "
+                                  f"it has {sorted(variables)}")
+        v = variables[var]
+        if v.causality not in ("parameter", "input"):
+            raise SystemFileError(f"{cw}: only parameters and input start values can be set, "
+                                  f"{var!r} has causality {v.causality!r}")
+        if (comp.name, var) in connected:
+            raise SystemFileError(f"{cw}: input {var!r} is connected; its value comes from the connection")
+        if (v.type not in _PY_TYPES or isinstance(value, bool) != (v.type == "Boolean")
+                or not isinstance(value, _PY_TYPES[v.type])):
+            raise SystemFileError(f"{cw} = {value!r}: {var!r} is of type {v.type}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise SystemFileError(f"{cw} = {value!r} is not finite")
+        lo, hi = (None if x is None else float(x) for x in (v.min, v.max))
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise SystemFileError(f"{cw} = {value!r} is outside the allowed range "
+                                  f"[{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]")
+
+
+def project_slave(fmu: Path):
+    """The host's own slave class of a project FMU (its entry module ``from X import Cls``,
+    X importable here), else None: an FMU from elsewhere is checked by its model
+    description only."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            entry = z.read("resources/slavemodule.txt").decode().strip()
+            found = _ENTRY.search(z.read(f"resources/{entry}.py").decode())
+    except (KeyError, OSError, UnicodeDecodeError, zipfile.BadZipFile):
+        return None
+    if not found or importlib.util.find_spec(found.group(1).split(".")[0]) is None:
+        return None
+    try:
+        cls = getattr(importlib.import_module(found.group(1)), found.group(2), None)
+    except ImportError:
+        return None
+    return cls if hasattr(cls, "variables") and hasattr(cls, "make_stepper") else None
+
+
+def _check_with_component(where: str, comp: Component) -> None:
+    """Build the component's stepper from its parameters, as its exitInitializationMode
+    will; a rejection becomes a SystemFileError naming file, component, key, value, range."""
+    cls = project_slave(comp.fmu)
+    if cls is None:
+        return
+    types = {v.name: v.fmi_type for v in cls.variables if v.causality == "parameter"}
+    params = {v.name: v.start for v in cls.variables if v.causality == "parameter"}
+    params.update({k: _CASTS[types[k]](v) for k, v in comp.parameters.items() if k in types})
+    try:
+        cls(instance_name=comp.name).make_stepper(params)
+    except Exception as exc:
+        text = f"{exc}" if isinstance(exc, ParameterError) else f"{type(exc).__name__}: {exc}"
+        raise SystemFileError(f"{where}: components.{comp.name}.parameters"
+                              f"{_culprit(text, comp.parameters, types)}: {text}") from None
+
+
+def _culprit(text: str, given: dict, keys) -> str:
+    """".key = value" of the parameter a validation message names ("Cls.field = ..."), the
+    file's own value preferred; "" when the message names a derived quantity."""
+    found = _FIELD.match(text)
+    if not found:
+        return ""
+    fld = found.group(2)
+    names = [k for k in keys if k == fld or k.endswith("." + fld)]
+    mine = [k for k in names if k in given]
+    key = (mine or names or [None])[0]
+    if key is None:
+        return ""
+    return f".{key} = {given[key]!r}" if key in given else f".{key} (default)"
+
+
+def _outputs(where: str, data: dict, names: list[str], variables: dict) -> list[tuple[str, str]]:
+    """The recorded outputs: the file's list, or every connectable output."""
+    if "outputs" not in data:
+        return [(c, n) for c in names for n, v in variables[c].items()
+                if v.causality == "output" and v.type in _CONNECTABLE]
+    raw = data["outputs"]
+    if not isinstance(raw, list) or not raw:
+        raise SystemFileError(f"{where}: outputs must be a non-empty list of 'component.output'")
+    outputs = []
+    for i, text in enumerate(raw):
+        ref, v = _ref(f"{where}: outputs[{i}]", "output", text, variables)
+        if v.causality != "output" or v.type not in _CONNECTABLE:
+            raise SystemFileError(f"{where}: outputs[{i}] = {text!r} is not a Real, Integer or "
+                                  f"Boolean output (causality {v.causality!r}, type {v.type})")
+        if ref in outputs:
+            raise SystemFileError(f"{where}: outputs[{i}] = {text!r} is listed twice")
+        outputs.append(ref)
+    return outputs
+
+
+def _limits(where: str, raw, components: list[Component], variables: dict) -> list[Limit]:
+    """The file's bounds, then the defaults (:data:`DEFAULT_LIMITS`) of outputs it leaves."""
+    if not isinstance(raw, dict):
+        raise SystemFileError(f"{where}: limits must be a table of 'component.output' = [lo, hi]")
+    limits = []
+    for text, pair in raw.items():
+        lw = f"{where}: limits.{text}"
+        ref, v = _ref(lw, "limit", text, variables)
+        if v.causality != "output" or v.type != "Real":
+            raise SystemFileError(f"{lw}: only Real outputs can be bounded (causality "
+                                  f"{v.causality!r}, type {v.type})")
+        if not (isinstance(pair, list) and len(pair) == 2):
+            raise SystemFileError(f"{lw} = {pair!r} is not a [lo, hi] pair")
+        lo, hi = (_number(lw, x, "bound") for x in pair)
+        if not lo < hi:
+            raise SystemFileError(f"{lw} = {pair!r}: lo must be below hi")
+        limits.append(Limit(ref, lo, hi))
+    bounded = {x.ref for x in limits}
     for comp in components:
-        for var, value in comp.parameters.items():
-            cw = f"{where}: components.{comp.name}.parameters.{var}"
-            if var not in variables[comp.name]:
-                raise SystemFileError(f"{cw}: component {comp.name!r} has no variable {var!r}; "
-                                      f"it has {sorted(variables[comp.name])}")
-            v = variables[comp.name][var]
-            if v.causality not in ("parameter", "input"):
-                raise SystemFileError(f"{cw}: only parameters and input start values can be set, "
-                                      f"{var!r} has causality {v.causality!r}")
-            if (comp.name, var) in connected_inputs:
-                raise SystemFileError(f"{cw}: input {var!r} is connected; its value comes from the connection")
-            if (v.type not in _PY_TYPES or isinstance(value, bool) != (v.type == "Boolean")
-                    or not isinstance(value, _PY_TYPES[v.type])):
-                raise SystemFileError(f"{cw} = {value!r}: {var!r} is of type {v.type}")
-            if isinstance(value, float) and not math.isfinite(value):
-                raise SystemFileError(f"{cw} = {value!r} is not finite")
-
-    names = [c.name for c in components]
-    order = data.get("order", names)
-    if not isinstance(order, list) or sorted(map(str, order)) != sorted(names):
-        raise SystemFileError(f"{where}: order = {order!r} must list each component once: {names}")
-
-    if "outputs" in data:
-        raw_outputs = data["outputs"]
-        if not isinstance(raw_outputs, list) or not raw_outputs:
-            raise SystemFileError(f"{where}: outputs must be a non-empty list of 'component.output'")
-        outputs = []
-        for i, text in enumerate(raw_outputs):
-            ref, v = _ref(f"{where}: outputs[{i}]", "output", text, variables)
-            if v.causality != "output" or v.type not in _CONNECTABLE:
-                raise SystemFileError(f"{where}: outputs[{i}] = {text!r} is not a Real, Integer or "
-                                      f"Boolean output (causality {v.causality!r}, type {v.type})")
-            if ref in outputs:
-                raise SystemFileError(f"{where}: outputs[{i}] = {text!r} is listed twice")
-            outputs.append(ref)
-    else:
-        outputs = [(c, n) for c in names for n, v in variables[c].items()
-                   if v.causality == "output" and v.type in _CONNECTABLE]
-
-    return System(tuple(components), tuple(connections), start, stop, h, n_steps, algorithm,
-                  tuple(order), tuple(outputs), source)
+        default = DEFAULT_LIMITS.get(comp.model)
+        if default is None or (comp.name, default[0]) in bounded:
+            continue
+        var, param, why = default
+        value = comp.parameters.get(param, variables[comp.name][param].start)
+        limits.append(Limit((comp.name, var), -float(value), float(value), why))
+    return limits

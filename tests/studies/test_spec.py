@@ -86,10 +86,11 @@ def test_bad_top_level_keys(data, field):
         parse_spec({**BASE, **data})
 
 
-def test_cli_rejects_a_bad_spec_before_any_run(tmp_path):
+def test_cli_rejects_a_bad_spec_before_any_run(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text('family = "chapter5"\n[grid.product]\n"bha.beta_deg" = [30.0, 120.0]\n')
     store = tmp_path / "store"
-    with pytest.raises(ParameterError, match="BHAParams.beta"):
-        main(["study", str(bad), "--store", str(store), "--quiet"])
+    assert main(["study", str(bad), "--store", str(store), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "BHAParams.beta" in err and err.count("\n") == 1
     assert not store.exists()

@@ -227,8 +227,10 @@ def test_wave_coupling(drill_fmus):
                                                           coupling=c)))
             for c in ("force", "wave")}
     peak = {c: np.max(np.abs(r.values["bha.V_b"])) for c, r in runs.items()}
-    assert peak["force"] > 1.0           # m/s: the explicit force exchange has blown up
-    assert peak["wave"] < 0.2            # m/s: the limit cycle peaks at ~0.06 m/s
+    # the explicit force exchange blows up: the master stops it at the depth-of-cut bound
+    assert runs["force"].status == "out_of_bounds" and "output d =" in runs["force"].message
+    assert peak["force"] > 0.5           # m/s, against ~0.06 m/s of the limit cycle
+    assert runs["wave"].ok and peak["wave"] < 0.2   # m/s: the limit cycle peaks at ~0.06 m/s
 
 
 def test_stale_fmu_is_refused_with_a_clear_message(drill_fmus, tmp_path):
