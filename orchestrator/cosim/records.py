@@ -146,20 +146,21 @@ class Recorder:
             done += n
 
     def flush(self) -> None:
-        """Hand the filled rows to ``on_flush`` and to disk or memory."""
+        """Hand the filled rows to ``on_flush`` and to disk or memory; ``rows`` counts the
+        rows stored (on disk: in results.parquet, the record of the run)."""
         if not self.fill:
             return
         if self.on_flush is not None:
             self.on_flush(self.chunk[: self.fill], self.rows)
         block = self.chunk[: self.fill, : len(self.names)]
-        if self.out is None:
-            if (self.rows + self.fill) * len(self.names) > MEMORY_VALUES:
-                raise RecordError(f"the in-memory record would exceed {MEMORY_VALUES} values; "
-                                  f"give an output folder to stream it to disk")
-            self._memory.append(block.copy())
-        else:
+        if self.out is not None:
             self._write(block)
-        self.rows += self.fill
+        elif (self.rows + self.fill) * len(self.names) > MEMORY_VALUES:
+            raise RecordError(f"the in-memory record would exceed {MEMORY_VALUES} values; "
+                              f"give an output folder to stream it to disk")
+        else:
+            self._memory.append(block.copy())
+            self.rows += self.fill
         self.fill = 0
 
     def _write(self, block: np.ndarray) -> None:
@@ -168,11 +169,16 @@ class Recorder:
         columns = [block[:, j].astype(_DTYPES[k]) for j, k in enumerate(self.kinds)]
         try:
             self._parquet.write_table(pa.Table.from_arrays(columns, schema=self._schema))
+        except OSError as exc:
+            raise RecordError(f"writing results.parquet in {self.out} failed after {self.rows} "
+                              f"rows: {exc}") from None
+        self.rows += len(block)
+        try:
             self._csv.write(_csv_rows(columns))
             self._csv.flush()
         except OSError as exc:
-            raise RecordError(f"writing results to {self.out} failed after {self.rows} "
-                              f"rows: {exc}") from None
+            raise RecordError(f"writing results.csv in {self.out} failed (results.parquet "
+                              f"holds {self.rows} rows): {exc}") from None
 
     def close(self, meta: dict | None = None) -> None:
         """Close the files (the Parquet footer carries ``meta``); write metadata.json."""

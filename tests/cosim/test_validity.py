@@ -1,0 +1,83 @@
+"""Run validity of the master: bounce and backward-rotation counters equal to the
+monolithic solver's at macro step = PDE step, a verdict, and the state bound that stops
+diverging couplings and runs far outside the model."""
+import math
+import subprocess
+import sys
+
+import pytest
+
+from drillcosim.cosim.master import simulate
+from drillcosim.cosim.system import parse_system
+from drillcosim.presets import chapter5
+from drillcosim.solvers.chapter5 import initial_model, simulate as monolithic
+from drillcosim.systems.chapter5 import system_description
+
+
+def test_counters_equal_the_monolithic_solver_at_the_pde_step(drill_fmus):
+    """Soft rock (eps = sigma = 20 MPa) drills with backward rotation and one bounce within
+    5 s; the bound is widened so that the run goes on past d = a."""
+    system = chapter5(model="AST", rock=20e6)
+    data = system_description(system, drill_fmus, 5.0)
+    data["limits"] = {"bitrock.d": [-1e3, 1e3]}
+    run = simulate(parse_system(data))
+    mono = monolithic(initial_model(system), 5.0)
+    assert run.ok and mono.ok
+    counts = (run.metadata["bounce_steps"], run.metadata["backward_steps"])
+    assert counts == (mono.metadata["bounce_steps"], mono.metadata["backward_steps"])
+    assert counts[0] > 0 and counts[1] > 0       # the case tests something
+    assert not run.valid and "bit bounce" in run.verdict
+
+
+def test_nominal_run_is_valid(drill_fmus):
+    run = simulate(parse_system(system_description(chapter5(model="BM"), drill_fmus, 0.5)))
+    assert run.ok and run.valid and run.verdict == "valid"
+    assert run.metadata["bounce_steps"] == run.metadata["backward_steps"] == 0
+
+
+def _case(drill_fmus, case):
+    data = system_description(chapter5(model="AST"), drill_fmus, 5.0,
+                              **(dict(macro_step=0.01, algorithm="jacobi") if case == "jacobi" else {}))
+    p = data["components"]
+    if case == "hook-load 400 kN":
+        p["pipe"]["parameters"]["H_0"] = 400e3
+    elif case == "eps = sigma = 20 MPa":
+        p["bitrock"]["parameters"].update(epsilon=20e6, sigma=20e6)
+    elif case == "beta = 89.99 deg":
+        p["bha"]["parameters"]["beta"] = math.radians(89.99)
+    return data
+
+
+@pytest.mark.parametrize("case", ["hook-load 400 kN", "eps = sigma = 20 MPa", "beta = 89.99 deg",
+                                  "jacobi"])
+def test_cases_outside_the_model_do_not_end_ok(drill_fmus, case):
+    """The probes of the reliability review that ended "ok" with exit code 0."""
+    run = simulate(parse_system(_case(drill_fmus, case)))
+    assert not run.valid and run.verdict.startswith("not valid")
+    assert run.status == "out_of_bounds"
+    assert "component 'bitrock': output d = " in run.message and "bit radius" in run.message
+    assert len(run.time) >= 2 and abs(run.values["bitrock.d"][-1]) > 0.108   # the row that left
+
+
+def test_jacobi_divergence_stops_early_and_keeps_its_rows(drill_fmus):
+    run = simulate(parse_system(_case(drill_fmus, "jacobi")))
+    assert run.status == "out_of_bounds" and run.time[-1] < 2.0
+    assert run.rows == len(run.time) == round(run.time[-1] / 0.01) + 1
+
+
+def test_stiff_ast_spring_ends_with_component_time_and_cause(drill_fmus, tmp_path):
+    """K_b = 1e12 N/m: the bit speed explodes within a few steps; the run must end (in a
+    subprocess with a timeout, so a hang fails the test instead of the suite)."""
+    data = system_description(chapter5(model="AST"), drill_fmus, 5.0)
+    data["components"]["bha"]["parameters"]["K_b"] = 1e12
+    script = (f"from drillcosim.cosim.master import simulate\n"
+              f"from drillcosim.cosim.system import parse_system\n"
+              f"r = simulate(parse_system({data!r}), out_dir={str(tmp_path)!r})\n"
+              f"print(r.status, r.rows, r.message, sep='\\n')\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    status, rows, message = out.stdout.splitlines()[:3]
+    assert status == "out_of_bounds" and int(rows) >= 2
+    assert message.startswith("component 'bitrock': output d = ") and " at t = " in message
+    assert (tmp_path / "metadata.json").is_file()
