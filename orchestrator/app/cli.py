@@ -112,7 +112,6 @@ def build_parser() -> argparse.ArgumentParser:
                         help="show the traceback of an error")
     parser = _Parser(prog="drillcosim", description=__doc__, parents=[common],
                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.set_defaults(debug=False)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_commands(sub, common)
     return parser
@@ -189,12 +188,12 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except (ParameterError, RecordError, OSError) as exc:
-        if args.debug:
+        if getattr(args, "debug", False):
             raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:
-        if args.debug:
+        if getattr(args, "debug", False):
             raise
         kind = "" if isinstance(exc, CosimError) else f"{type(exc).__name__}: "
         print(f"error: {kind}{exc}".replace("\n", " | "), file=sys.stderr)
