@@ -208,25 +208,7 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     ident = cls.__name__
     with tempfile.TemporaryDirectory(prefix="drillcosim_build_") as tmp:
         stage = Path(tmp)
-        staged = []
-        for item in project_files:
-            top = stage / "project" / item.name
-            target = top
-            if item == FMUS_PACKAGE:
-                top = stage / "project" / CARRIED_AS.split(".")[0]
-                target = top.joinpath(*CARRIED_AS.split(".")[1:])
-            if item.is_dir():
-                shutil.copytree(item, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-            else:
-                target.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy2(item, target)
-            staged.append(top)
-        if dotted:
-            module = dotted
-        else:
-            module = f"{ident.lower()}_model"
-            staged.append(stage / f"{module}.py")   # beside the entry module, importable at build time
-            shutil.copy2(script, staged[-1])
+        staged, module = _stage(stage, project_files, script, dotted, ident)
         entry = stage / f"{ident.lower()}_fmu.py"
         entry.write_text(_ENTRY.format(ident=ident, module=module))
         try:
@@ -241,6 +223,31 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     if problems:
         raise BuildError(f"{fmu} does not validate:\n" + "\n".join(problems))
     return fmu
+
+
+def _stage(stage: Path, project_files: list[Path], script: Path, dotted: str | None,
+           ident: str) -> tuple[list[Path], str]:
+    """Copy the project files (the components' package as :data:`CARRIED_AS`) and, for a
+    script outside it, the script as ``<class>_model.py`` into ``stage``; returns the
+    staged top-level items and the module the entry imports the slave class from."""
+    staged = []
+    for item in project_files:
+        top = target = stage / "project" / item.name
+        if item == FMUS_PACKAGE:
+            top = stage / "project" / CARRIED_AS.split(".")[0]
+            target = top.joinpath(*CARRIED_AS.split(".")[1:])
+        if item.is_dir():
+            shutil.copytree(item, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(item, target)
+        staged.append(top)
+    if dotted:
+        return staged, dotted
+    module = f"{ident.lower()}_model"
+    staged.append(stage / f"{module}.py")   # beside the entry module, importable at build time
+    shutil.copy2(script, staged[-1])
+    return staged, module
 
 
 def build_all(dest_dir, components=COMPONENTS, variants=VARIANTS) -> list[Path]:

@@ -16,16 +16,15 @@ to_double_duration), which differs from the master's h by an ulp at some steps, 
 the two masters agree to round-off, not bit for bit.  libcosim calls the FMUs from
 its worker threads; pythonfmu takes the GIL itself.
 The record holds t_1 .. t_N: libcosimpy initializes inside the first ``step`` call,
-so the initial outputs are not observable through it.
+so the initial outputs are not observable through it.  It is kept in memory, in the
+master's chunks and within its bound (:class:`drillcosim.cosim.records.Recorder`).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from drillcosim.cosim.master import init_numba_in_host
-from drillcosim.cosim.records import RunResult
+from drillcosim.cosim.records import RecordError, Recorder, RunResult
 from drillcosim.cosim.system import System, load_system
 
 
@@ -36,13 +35,21 @@ def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING") -
     ``log_level`` sets libcosim's (process-wide) log level: TRACE, DEBUG, INFO,
     WARNING, ERROR or FATAL.
     """
-    from fmpy import read_model_description
-    from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-    from libcosimpy._internal import get_last_error_message
 
+    system = _checked(system)
+    init_numba_in_host()
+    log_output_level(CosimLogLevel[log_level])
+    execution, observer, index, variables = _execution(system)
+    status, message, recorder = _steps(system, execution, observer, index, variables)
+    columns = recorder.columns()
+    return RunResult(time=columns.pop("time"), values=columns, status=status, message=message,
+                     metadata=dict(system=system.describe(), master="libcosim fixed-step (Jacobi)",
+                                   rows=recorder.rows))
+
+
+def _checked(system) -> System:
+    """The system, if libcosim can run it as the master would (module doc)."""
     if not isinstance(system, System):
         system = load_system(system)
     if system.algorithm != "jacobi":
@@ -55,20 +62,28 @@ def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING") -
     if system.start_time != 0.0:
         raise ValueError(f"{system.source}: libcosimpy runs start at t = 0, "
                          f"start_time = {system.start_time!r}")
+    return system
 
-    init_numba_in_host()
-    log_output_level(CosimLogLevel[log_level])
-    execution = CosimExecution.from_step_size(h_ns)
+
+def _execution(system: System):
+    """libcosim's execution with the components, their start values and the connections;
+    returns (execution, last-value observer, slave index by name, variables by name)."""
+    from fmpy import read_model_description
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    execution = CosimExecution.from_step_size(round(system.macro_step * 1e9))
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
-    index, variables, slaves = {}, {}, []
+    setter = dict(Real=execution.real_initial_value, Integer=execution.integer_initial_value,
+                  Boolean=execution.boolean_initial_value, String=execution.string_initial_value)
+    index, variables = {}, {}
     for comp in system.components:
         md = read_model_description(str(comp.fmu))
         variables[comp.name] = {v.name: v for v in md.modelVariables}
-        slaves.append(CosimLocalSlave(fmu_path=str(comp.fmu), instance_name=comp.name))
-        index[comp.name] = execution.add_local_slave(slaves[-1])
-        setter = dict(Real=execution.real_initial_value, Integer=execution.integer_initial_value,
-                      Boolean=execution.boolean_initial_value, String=execution.string_initial_value)
+        index[comp.name] = execution.add_local_slave(
+            CosimLocalSlave(fmu_path=str(comp.fmu), instance_name=comp.name))
         for name, value in comp.parameters.items():
             v = variables[comp.name][name]
             setter[v.type](index[comp.name], v.valueReference, value)
@@ -78,23 +93,33 @@ def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING") -
         src = variables[c.source[0]][c.source[1]]
         dst = variables[c.target[0]][c.target[1]]
         connect[src.type](index[c.source[0]], src.valueReference, index[c.target[0]], dst.valueReference)
+    return execution, observer, index, variables
+
+
+def _steps(system: System, execution, observer, index, variables):
+    """Step to the end or the first failure, recording t_k and the outputs after each
+    step; returns (status, message, recorder)."""
+    from libcosimpy._internal import get_last_error_message
 
     read = dict(Real=observer.last_real_values, Integer=observer.last_integer_values,
                 Boolean=observer.last_boolean_values)
     kinds = [variables[comp][var].type for comp, var in system.outputs]
-    rows, status, message = [], "ok", ""
-    for k in range(system.n_steps):
-        if not execution.step(1):
-            status = "failed"
-            message = f"libcosim failed in macro step {k} (t = {k * system.macro_step!r} s): " \
-                      f"{get_last_error_message()}"
-            break
-        rows.append([read[kind](index[comp], [variables[comp][var].valueReference])[0]
-                     for (comp, var), kind in zip(system.outputs, kinds)])
-    record = np.array(rows, dtype=float).reshape(len(rows), len(system.outputs))
-    dtype = {"Real": float, "Integer": np.int64, "Boolean": bool}
-    values = {f"{comp}.{var}": record[:, j].astype(dtype[kind])
-              for j, ((comp, var), kind) in enumerate(zip(system.outputs, kinds))}
-    time = system.start_time + np.arange(1, len(rows) + 1) * system.macro_step
-    return RunResult(time=time, values=values, status=status, message=message,
-                     metadata=dict(system=system.describe(), master="libcosim fixed-step (Jacobi)"))
+    recorder = Recorder({"time": "Real", **{f"{c}.{v}": k for (c, v), k in
+                                            zip(system.outputs, kinds)}})
+    status, message = "ok", ""
+    try:
+        for k in range(system.n_steps):
+            if not execution.step(1):
+                status = "failed"
+                message = (f"libcosim failed in macro step {k} (t = {k * system.macro_step!r} "
+                           f"s): {get_last_error_message()}")
+                break
+            row = recorder.next_row()
+            row[0] = system.start_time + (k + 1) * system.macro_step
+            row[1:] = [read[kind](index[comp], [variables[comp][var].valueReference])[0]
+                       for (comp, var), kind in zip(system.outputs, kinds)]
+            recorder.commit()
+        recorder.flush()
+    except RecordError as exc:
+        status, message = "failed", str(exc)
+    return status, message, recorder

@@ -306,9 +306,9 @@ class _Run:
         record's columns (name -> FMI type) and the number of watched signals gathered after
         them (validity counters, not stored)."""
         s = self.system
-        models = {c.name: c.model for c in s.components}
-        watched = [(c, v) for c, v in ((n, _BOUNCE.get(m)) for n, m in models.items()) if v]
-        watched += [(c, v) for c, v in ((n, _BACKWARD.get(m)) for n, m in models.items()) if v]
+        bounce = [(c.name, _BOUNCE[c.model]) for c in s.components if c.model in _BOUNCE]
+        backward = [(c.name, _BACKWARD[c.model]) for c in s.components if c.model in _BACKWARD]
+        watched = bounce + backward
         refs = [c.source for c in s.connections] + list(s.outputs) + watched
         refs += [x.ref for x in s.limits]
         slot: dict[tuple[str, str], int] = {}
@@ -328,8 +328,8 @@ class _Run:
         extra = [ref for ref in watched if ref not in s.outputs]
         gathered = list(s.outputs) + extra
         self.gather = np.array([self.time_slot] + [slot[r] for r in gathered], dtype=np.intp)
-        self.bounce_cols = [1 + gathered.index((c, v)) for c, v in watched if v == "d"]
-        self.backward_cols = [1 + gathered.index((c, v)) for c, v in watched if v == "Omega_b"]
+        self.bounce_cols = [1 + gathered.index(ref) for ref in bounce]
+        self.backward_cols = [1 + gathered.index(ref) for ref in backward]
         self.bounds = [(slot[x.ref], x.lo, x.hi, x) for x in s.limits]
         self.ordered = [self.instances[name] for name in s.order]
         return columns, len(extra)
