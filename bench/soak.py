@@ -11,7 +11,8 @@ of simulated time (default 10^4 s):
 
 Prints, per solver, the KPIs (5.47-5.49, MSE) of the first half (from T_START = 40 s, after
 the transient) and of the second half, their relative differences (goal: within 1%), the
-run's status and verdict, wall time and peak RSS (goal: bounded, not growing with t_end).
+run's status and verdict, wall time and peak RSS (goal: bounded, not growing with t_end;
+for the co-simulation also at the end of the run, before the record is read back).
 Run: python3 bench/soak.py [--t-end 10000] [--only monolithic|cosim]
 (the co-simulation of 10^4 s takes about half an hour on a quiet machine).
 """
@@ -75,6 +76,8 @@ def _cosim(t_end: float, stride: int) -> tuple:
         path = dc.write_system_file(dc.system_description(system, tmp / "fmus", t_end),
                                     tmp / "system.toml")
         run = dc.cosimulate(path, out_dir=tmp / "out")
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(f"cosim: peak RSS {peak:.0f} MB at the end of the run (before the analysis)")
         time_, values = _decimated(tmp / "out", stride)
     return run, _halves(time_, values, t_end, system.bitrock.bit.a)
 
