@@ -381,10 +381,11 @@ class _Run:
         """Macro steps until the end, a failure, a bound or a signal: (status, message)."""
         s, values, gather = self.system, self.values, self.gather
         h, t0 = s.macro_step, s.start_time
-        ordered, bounds = self.ordered, self.bounds
+        ordered, bounds, time_slot = self.ordered, self.bounds, self.time_slot
         gauss_seidel = s.algorithm == "gauss-seidel"
-        np.take(values, gather, out=recorder.next_row())
-        recorder.commit()
+        take, next_row, commit = values.take, recorder.next_row, recorder.commit
+        take(gather, out=next_row())
+        commit()
         for k in range(s.n_steps):
             if self.stop_signal:
                 return "interrupted", (f"interrupted by {self.stop_signal[0]} before the macro "
@@ -405,11 +406,11 @@ class _Run:
                         inst.get(values)
             except _CallFailed as exc:
                 return "failed", self._failure(exc, t, k)
-            values[self.time_slot] = t0 + (k + 1) * h
-            np.take(values, gather, out=recorder.next_row())
-            recorder.commit()
+            values[time_slot] = t0 + (k + 1) * h
+            take(gather, out=next_row())
+            commit()
             for i, lo, hi, limit in bounds:
-                if not lo <= values[i] <= hi:
+                if not lo <= values.item(i) <= hi:
                     return "out_of_bounds", _bound_text(limit, values[i], t0 + (k + 1) * h)
             bar.update(1)
         return "ok", ""
