@@ -474,14 +474,10 @@ def simulate(system: System | str | Path, progress: bool = False, out_dir=None,
     setup and initialization failures raise :class:`CosimError`, an unwritable folder
     :class:`drillcosim.cosim.records.RecordError`.
     """
-    from tqdm import tqdm
-
     if not isinstance(system, System):
         system = load_system(system)
     init_numba_in_host()
     run = _Run(system)
-    recorder = None
-    wall = _time.perf_counter()
     try:
         run.load()
         columns, hidden = run.wire()
@@ -493,20 +489,33 @@ def simulate(system: System | str | Path, progress: bool = False, out_dir=None,
                 recorder.close(dict(system=system.describe(), status="failed", message=str(exc),
                                     rows=0, timing={}))
                 raise
-            wall = _time.perf_counter()
-            with tqdm(total=system.n_steps, unit="step", disable=not progress,
-                      desc=Path(system.source).name) as bar:
-                try:
-                    status, message = run.step_loop(recorder, bar)
-                    recorder.flush()
-                except RecordError as exc:
-                    status, message = "failed", f"{exc}; rows kept: {recorder.rows}"
-                except KeyboardInterrupt:
-                    status, message = "interrupted", "interrupted by a second SIGINT"
-                    recorder.flush()
+            status, message, wall = _steps(run, recorder, progress)
     finally:
         run.close()
-    return _finish(run, recorder, status, message, _time.perf_counter() - wall)
+    return _finish(run, recorder, status, message, wall)
+
+
+def _steps(run: _Run, recorder: Recorder, progress: bool) -> tuple[str, str, float]:
+    """The macro steps with a progress bar, then the last chunk flushed: (status, message,
+    wall time of the loop)."""
+    from tqdm import tqdm
+
+    system = run.system
+    wall = _time.perf_counter()
+    with tqdm(total=system.n_steps, unit="step", disable=not progress,
+              desc=Path(system.source).name) as bar:
+        try:
+            status, message = run.step_loop(recorder, bar)
+        except KeyboardInterrupt:
+            status, message = "interrupted", "interrupted by a second SIGINT"
+        except RecordError as exc:
+            status, message = "failed", str(exc)
+    wall = _time.perf_counter() - wall
+    try:
+        recorder.flush()
+    except RecordError as exc:
+        status, message = "failed", str(exc)
+    return status, message, wall
 
 
 def _finish(run: _Run, recorder: Recorder, status: str, message: str, wall: float) -> RunResult:
