@@ -101,7 +101,8 @@ class Recorder:
         self.chunk = np.zeros((chunk_rows, len(self.names) + hidden))
         self.row_views = list(self.chunk)   # one view per row, made once
         self.fill = 0
-        self.rows = 0   # rows flushed
+        self.rows = 0   # rows stored
+        self.broken = False
         self.on_flush = on_flush
         self.out = None if out_dir is None else Path(out_dir)
         self._memory: list[np.ndarray] = []
@@ -147,21 +148,26 @@ class Recorder:
 
     def flush(self) -> None:
         """Hand the filled rows to ``on_flush`` and to disk or memory; ``rows`` counts the
-        rows stored (on disk: in results.parquet, the record of the run)."""
+        rows stored (on disk: in results.parquet, the record of the run).  After a failed
+        write or the memory bound nothing more is stored (the rows stay as they were)."""
         if not self.fill:
             return
+        block, self.fill = self.chunk[: self.fill], 0
+        if self.broken:
+            return
         if self.on_flush is not None:
-            self.on_flush(self.chunk[: self.fill], self.rows)
-        block = self.chunk[: self.fill, : len(self.names)]
+            self.on_flush(block, self.rows)
+        block = block[:, : len(self.names)]
+        self.broken = True   # until the block is stored
         if self.out is not None:
             self._write(block)
-        elif (self.rows + self.fill) * len(self.names) > MEMORY_VALUES:
+        elif (self.rows + len(block)) * len(self.names) > MEMORY_VALUES:
             raise RecordError(f"the in-memory record would exceed {MEMORY_VALUES} values; "
                               f"give an output folder to stream it to disk")
         else:
             self._memory.append(block.copy())
-            self.rows += self.fill
-        self.fill = 0
+            self.rows += len(block)
+        self.broken = False
 
     def _write(self, block: np.ndarray) -> None:
         import pyarrow as pa
