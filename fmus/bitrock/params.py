@@ -18,11 +18,16 @@ class BitParams(Validated):
     chapter 2).  A user profile is built with :mod:`drillcosim.fmus.bitrock.profile`.
     """
 
-    n: int = param(6, "-", "Table B.2", lo=1)
-    zeta: float = param(0.625, "-", "Table B.2 (cutting-face orientation)", lo=0.0, lo_open=True)
-    l_n: float = param(1.2e-3, "m", "Table B.2 (wear-flat length per blade)", lo=0.0)
-    a: float = param(0.108, "m", "Tables 3.1/4.1 (bit radius)", lo=0.0, lo_open=True)
-    b: float = param(0.222, "m", "Table 3.1 (bit height)", lo=0.0)
+    n: int = param(6, "-", "Table B.2", lo=1, hi=30,
+                   bounds="chosen: PDC bits have 3 to 12 blades")
+    zeta: float = param(0.625, "-", "Table B.2 (cutting-face orientation)", lo=0.0, lo_open=True, hi=5.0,
+                        bounds="chosen: Table B.2 gives 0.625; the cutting-force ratio is of order one")
+    l_n: float = param(1.2e-3, "m", "Table B.2 (wear-flat length per blade)", lo=0.0, hi=0.05,
+                       bounds="chosen: a wear flat longer than 5 cm is no blade")
+    a: float = param(0.108, "m", "Tables 3.1/4.1 (bit radius)", lo=0.0, lo_open=True, hi=0.5,
+                     bounds="chosen: bits of at most 1 m diameter")
+    b: float = param(0.222, "m", "Table 3.1 (bit height)", lo=0.0, hi=1.0,
+                     bounds="chosen: at most 1 m high")
     profile: str = param("parabolic", "-", "Sec. 3.5 (parabolic), 3.5.2.1 (linear)", choices=PROFILES)
 
     def _check(self):
@@ -42,10 +47,13 @@ class BitParams(Validated):
 class RockLayer(Validated):
     """One rock layer: intrinsic specific energy, contact pressure, friction, thickness."""
 
-    epsilon: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=0.0, lo_open=True)
-    sigma: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=0.0, lo_open=True)
+    epsilon: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=1e6, hi=1e10,
+                           bounds="chosen: intrinsic specific energies of rocks, from soft shale to the hardest granite, lie well inside 1 MPa to 10 GPa")
+    sigma: float = param(120e6, "Pa", "Sec. 5.4 nominal (epsilon = sigma = 120 MPa)", lo=1e6, hi=1e10,
+                         bounds="chosen: contact pressures of rocks lie well inside 1 MPa to 10 GPa")
     mu: float = param(1.0, "-", "calibrated for chapter 5 (not printed): see "
-                      "drillcosim.fmus.drillpipe.params and bench/calibrate_chapter5.py", lo=0.0)
+                      "drillcosim.fmus.drillpipe.params and bench/calibrate_chapter5.py", lo=0.0, hi=5.0,
+                      bounds="chosen: rock friction coefficients are below about 1.5")
     thickness: float = param(math.inf, "m", "chosen: unbounded (homogeneous rock)", lo=0.0,
                              lo_open=True, allow_inf=True)
 
@@ -65,7 +73,8 @@ class BitRockParams(Validated):
     layers: tuple = (RockLayer(),)
     doc_model: str = param("transport", "-", "chapter 5 (transport PDE)", choices=DOC_MODELS)
     n_theta: int = param(166, "-", "chosen: largest N with Courant <= 1 at 60 rpm, n = 6, dt = 1 ms "
-                         "(C = 0.996); see transport.n_theta_courant_one", lo=2)
+                         "(C = 0.996); see transport.n_theta_courant_one", lo=2, hi=1000000,
+                         bounds="chosen: bounds the cut-surface grid's memory (8 MB)")
 
     def _check(self):
         if len(self.layers) == 0:

@@ -62,10 +62,11 @@ def _is_number(value) -> bool:
 
 
 def param(default, unit: str, source: str, lo=None, hi=None, lo_open=False, hi_open=False,
-          choices=None, allow_inf=False, doc: str = ""):
-    """A dataclass field carrying unit, source of the default and the allowed range."""
+          choices=None, allow_inf=False, doc: str = "", bounds: str = ""):
+    """A dataclass field carrying unit, source of the default and the allowed range;
+    ``bounds`` says where the range comes from (shown with a rejected value)."""
     meta = dict(unit=unit, source=source, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
-                choices=choices, allow_inf=allow_inf, doc=doc)
+                choices=choices, allow_inf=allow_inf, doc=doc, bounds=bounds)
     if isinstance(default, (list, dict)):
         return dataclasses.field(default_factory=lambda: type(default)(default), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -91,8 +92,13 @@ class Validated:
                     rng = _fmt_range(m["lo"], m["hi"], m["lo_open"], m["hi_open"])
                     raise ParameterError(f"{prefix}.{f.name} = {value!r} is not a number; "
                                          f"allowed range {rng}")
-                check_range(f"{prefix}.{f.name}", value, m["lo"], m["hi"], m["lo_open"],
-                            m["hi_open"], m["allow_inf"])
+                try:
+                    check_range(f"{prefix}.{f.name}", value, m["lo"], m["hi"], m["lo_open"],
+                                m["hi_open"], m["allow_inf"])
+                except ParameterError as err:
+                    if not m["bounds"]:
+                        raise
+                    raise ParameterError(f"{err} ({m['bounds']})") from None
                 if isinstance(f.default, int) and value != int(value):
                     raise ParameterError(f"{prefix}.{f.name} = {value!r} is not a whole number")
         self._check()
@@ -112,5 +118,5 @@ class Validated:
             rng = (sorted(m["choices"]) if m.get("choices") is not None
                    else _fmt_range(m["lo"], m["hi"], m["lo_open"], m["hi_open"]))
             rows.append(dict(field=f.name, default=default, unit=m["unit"], range=rng,
-                             source=m["source"], doc=m["doc"]))
+                             source=m["source"], doc=m["doc"], bounds=m["bounds"]))
         return rows

@@ -20,7 +20,10 @@ class LumpedPipeParams(Validated):
     hook-load act on that lumped mass: the weight on bit at steady state is W_0 = W_s - H_0.
     """
 
-    C_p: float = param(_C_P, "N m/rad", "Table B.3: G J_p / L_p = 831.87", lo=0.0, lo_open=True)
-    D: float = param(1035.0, "N s/m", "Table B.3 (axial damping, lumped models)", lo=0.0)
+    C_p: float = param(_C_P, "N m/rad", "Table B.3: G J_p / L_p = 831.87", lo=0.0, lo_open=True, hi=1e8,
+                       bounds="chosen: 10^5 times Table B.3's G J_p / L_p")
+    D: float = param(1035.0, "N s/m", "Table B.3 (axial damping, lumped models)", lo=0.0, hi=1e8,
+                     bounds="chosen: 10^5 times Table B.3's value")
     W_s: float = param(601e3, "N", "docs/parameters.md, chapter 2: B_F M_tot g with "
-                       "B_F = 0.85 (chosen: mud of 1200 kg/m3)", lo=0.0, lo_open=True)
+                       "B_F = 0.85 (chosen: mud of 1200 kg/m3)", lo=0.0, lo_open=True, hi=1e8,
+                       bounds="chosen: 10^4 t of string")

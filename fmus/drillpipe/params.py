@@ -25,15 +25,23 @@ class DrillPipeParams(Validated):
     J = pi/2 (r_po^4 - r_pi^4).  k_a, k_t are the distributed damping of (5.2b), (5.4b).
     """
 
-    rho: float = param(8000.0, "kg/m3", "Table B.3", lo=0.0, lo_open=True)
-    E: float = param(200e9, "Pa", "Table B.3", lo=0.0, lo_open=True)
-    G: float = param(77e9, "Pa", "Table B.3", lo=0.0, lo_open=True)
-    L: float = param(1000.0, "m", "Sec. 5.4 (L in {700, 1000, 1500} m)", lo=0.0, lo_open=True)
-    r_po: float = param(0.067, "m", "Table B.3", lo=0.0, lo_open=True)
+    rho: float = param(8000.0, "kg/m3", "Table B.3", lo=1000.0, hi=25000.0,
+                       bounds="chosen: the solids drill strings are made of (aluminium to tungsten carbide)")
+    E: float = param(200e9, "Pa", "Table B.3", lo=1e9, hi=1e12,
+                     bounds="chosen: the solids drill strings are made of (aluminium to tungsten carbide)")
+    G: float = param(77e9, "Pa", "Table B.3", lo=1e9, hi=1e12,
+                     bounds="chosen: the solids drill strings are made of (aluminium to tungsten carbide)")
+    L: float = param(1000.0, "m", "Sec. 5.4 (L in {700, 1000, 1500} m)", lo=0.0, lo_open=True, hi=15000.0,
+                     bounds="chosen: the deepest boreholes reach about 12 km")
+    r_po: float = param(0.067, "m", "Table B.3", lo=0.0, lo_open=True, hi=0.5,
+                        bounds="chosen: a pipe of at most 1 m diameter")
     r_pi: float = param(0.056, "m", "Table B.3", lo=0.0)
-    k_a: float = param(0.5, "1/s", _CALIBRATED, lo=0.0)
-    k_t: float = param(0.5, "1/s", _CALIBRATED, lo=0.0)
-    dt: float = param(1e-3, "s", "chosen: PDE time step; see drillpipe.grid", lo=0.0, lo_open=True)
+    k_a: float = param(0.5, "1/s", _CALIBRATED, lo=0.0, hi=100.0,
+                       bounds="chosen: a wave damped in 10 ms is no longer a drill-string wave")
+    k_t: float = param(0.5, "1/s", _CALIBRATED, lo=0.0, hi=100.0,
+                       bounds="chosen: a wave damped in 10 ms is no longer a drill-string wave")
+    dt: float = param(1e-3, "s", "chosen: PDE time step; see drillpipe.grid", lo=1e-6, hi=1.0,
+                      bounds="chosen: the grid has L / (c dt) cells; below 1 us it outgrows memory")
 
     def _check(self):
         from ..common.validation import check_range
@@ -74,5 +82,7 @@ class DrillPipeParams(Validated):
 class RigInputs(Validated):
     """Operating point imposed at the rig (5.5): hook-load H_0 and top-drive speed Omega_0."""
 
-    H_0: float = param(56.6e3, "N", "Sec. 5.4 nominal hook-load", lo=0.0)
-    Omega_0: float = param(2 * math.pi, "rad/s", "Sec. 5.4 nominal 60 rpm", lo=0.0, lo_open=True)
+    H_0: float = param(56.6e3, "N", "Sec. 5.4 nominal hook-load", lo=0.0, hi=1e7,
+                       bounds="chosen: the hook-load capacity of the largest rigs, about 1000 t")
+    Omega_0: float = param(2 * math.pi, "rad/s", "Sec. 5.4 nominal 60 rpm", lo=0.0, lo_open=True, hi=65.0,
+                           bounds="chosen: top drives turn below about 300 rpm, mud motors below 600")

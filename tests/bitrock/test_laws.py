@@ -108,7 +108,7 @@ def test_bad_input_is_named():
         two_layer_law(D, 3.0, BIT, SOFT, HARD)
     with pytest.raises(ParameterError, match=r"BitParams.l_n = -0.001 is outside"):
         layer_law(D, BitParams(l_n=-1e-3), SOFT)
-    with pytest.raises(ParameterError, match=r"BitParams.a = 0.0 is outside the allowed range \(0, inf\]"):
+    with pytest.raises(ParameterError, match=r"BitParams.a = 0.0 is outside the allowed range \(0, 0.5\] \(chosen: bits"):
         BitParams(a=0.0)
     with pytest.raises(ParameterError, match=r"does not match the profile"):
         bit_constants(BitParams(b=0.1), ParabolicProfile(BIT.a_z))

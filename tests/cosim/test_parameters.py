@@ -10,9 +10,9 @@ from drillcosim.systems.chapter5 import system_description
 
 @pytest.mark.parametrize("component, change, expected", [
     ("pipe", {"L": -1.0}, "components.pipe.parameters.L = -1.0: DrillPipeParams.L = -1.0 is "
-                          "outside the allowed range (0, inf]"),
+                          "outside the allowed range (0, 15000] (chosen: the deepest boreholes"),
     ("bitrock", {"n_theta": 1}, "components.bitrock.parameters.n_theta = 1: BitRockParams.n_theta "
-                                "= 1 is outside the allowed range [2, inf]"),
+                                "= 1 is outside the allowed range [2, 1e+06]"),
     ("pipe", {"r_pi": 0.07}, "components.pipe.parameters.r_pi = 0.07: DrillPipeParams.r_pi = 0.07 "
                              "is outside the allowed range [0, 0.067)"),
     ("bha", {"model": "ASTX"}, "components.bha.parameters.model = 'ASTX': BHAParams.model = "

@@ -1,5 +1,6 @@
 """Parameter validation: one clear error naming field, value and allowed range."""
 import math
+import re
 
 import pytest
 
@@ -49,3 +50,44 @@ def test_describe_lists_source_of_every_field():
     rows = BHAParams.describe()
     assert {r["field"] for r in rows} >= {"M_a", "K_b", "beta"}
     assert all(r["source"] for r in rows)
+
+
+@pytest.mark.parametrize("cls, field, value", [
+    ("drillcosim.fmus.drillpipe.params:DrillPipeParams", "L", 1e6),
+    ("drillcosim.fmus.drillpipe.params:DrillPipeParams", "dt", 1e-9),
+    ("drillcosim.fmus.bha_ast.params:BHAParams", "K_b", 1e12),
+    ("drillcosim.fmus.bitrock.params:RockLayer", "epsilon", 20.0),
+    ("drillcosim.fmus.bitrock.params:BitRockParams", "n_theta", 10**7),
+])
+def test_physical_bounds_are_refused_with_their_reason(cls, field, value):
+    """Values that make the model meaningless (or its work unbounded) are refused, and the
+    message says where the bound comes from."""
+    import dataclasses
+    import importlib
+    module, name = cls.split(":")
+    params = getattr(importlib.import_module(module), name)
+    bounds = next(f.metadata["bounds"] for f in dataclasses.fields(params) if f.name == field)
+    assert bounds.startswith("chosen: ")
+    with pytest.raises(ParameterError, match=rf"{name}.{field} = .* is outside the allowed range .*"
+                                             rf"\({re.escape(bounds)}\)$"):
+        params(**{field: value})
+
+
+def test_every_physics_parameter_has_a_bounded_range():
+    """Every float parameter of the components has a finite upper bound or says why not."""
+    import dataclasses
+    import math as _math
+    from drillcosim.fmus.bha_ast.params import BHAParams
+    from drillcosim.fmus.bha_ast.stabilizer_params import StabilizerParams
+    from drillcosim.fmus.bitrock.params import BitParams, BitRockParams, RockLayer
+    from drillcosim.fmus.drillpipe.lumped_params import LumpedPipeParams
+    from drillcosim.fmus.drillpipe.params import DrillPipeParams, RigInputs
+    unbounded = []
+    for params in (DrillPipeParams, RigInputs, BHAParams, BitParams, RockLayer, BitRockParams,
+                   StabilizerParams, LumpedPipeParams):
+        for f in dataclasses.fields(params):
+            m = f.metadata
+            if m and m.get("choices") is None and m["hi"] is None and not m["allow_inf"]:
+                unbounded.append(f"{params.__name__}.{f.name}")
+    assert unbounded == ["DrillPipeParams.r_pi"], unbounded   # r_pi < r_po is checked in _check
+    assert _math.isinf(RockLayer().thickness)
