@@ -4,19 +4,26 @@ A component's slave derives from :class:`SteppedSlave`, lists its interface as a
 :class:`Var` and builds its stepper (contract: :class:`Stepper`) in ``make_stepper`` at
 exitInitializationMode; registration, value exchange and every FMI call's answer are here.
 
-The answers follow the FMI 2.0 co-simulation state machine (sec. 4.2.4) as far as
-pythonfmu 0.7 lets Python answer: a returned call is fmi2OK, ``do_step`` returning False
-is fmi2Discard, and an exception is fmi2Fatal after which pythonfmu drops the instance's
-references (see :meth:`SteppedSlave._raise_fatal`); there is no fmi2Error.  So a call the
-standard refuses (wrong state, wrong variable, off-time step, saved state) is logged with
-status fmi2Error, not applied, and puts the instance in the error state, where each doStep
-is an fmi2Discard naming that error, until fmi2Reset.
+The answers follow the FMI 2.0 co-simulation state machine (sec. 4.2.4).  pythonfmu 0.7
+answers a returned call with fmi2OK, ``do_step`` returning False with fmi2Discard and an
+exception with fmi2Fatal; it has no fmi2Error.  The project's FMUs carry a C front as
+their linux64 binary (drillcosim.cosim.fmi_shim) through which the slave sets the status
+of the call in progress (:data:`SHIM_STATUS_FUNCTION`).  A call the standard refuses
+(wrong state, wrong variable, off-time step, saved state) is logged with status
+fmi2Error, not applied, answered fmi2Error, and puts the instance in the error state:
+there only fmi2Get*, fmi2Reset and fmi2FreeInstance are accepted, any other call is
+refused again (fmi2Error).  Without the front (an FMU built without a C compiler, or run
+on win64 / darwin with pythonfmu's own binaries) the states, refusals and logs are the
+same, but a refused call is answered fmi2OK (doStep: fmi2Discard).
 """
 from __future__ import annotations
 
+import _ctypes
 import ctypes
 import dataclasses
 import math
+import os
+import sys
 import weakref
 from typing import Any, ClassVar, Mapping, Protocol
 
@@ -197,6 +204,31 @@ _NO_SAVED_STATE = ("saved FMU state is not supported (canGetAndSetFMUstate and "
                    "canSerializeFMUstate are false)")
 
 
+SHIM_STATUS_FUNCTION = "drillcosim_fmi_status"
+"""``int f(int status)`` of the FMU's linux64 front: sets the status (an fmi2Status) that
+the front answers for the call in progress on this thread, unless pythonfmu's is worse."""
+
+
+def _shim_status(resources: str | None, ident: str):
+    """The front's status function if the host runs this instance through it, else None.
+
+    The front is ``binaries/linux64/<ident>.so`` beside the resources folder, looked up
+    with RTLD_NOLOAD (only a library the host has loaded) and closed again at once: the
+    host keeps it loaded as long as the instance lives."""
+    if not resources or not sys.platform.startswith("linux"):
+        return None
+    path = os.path.join(os.path.dirname(os.path.normpath(resources)), "binaries", "linux64",
+                        f"{ident}.so")
+    try:
+        lib = ctypes.PyDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+    except OSError:
+        return None
+    try:
+        return getattr(lib, SHIM_STATUS_FUNCTION, None)   # None: pythonfmu's own binary
+    finally:
+        _ctypes.dlclose(lib._handle)
+
+
 class _NoState:
     """What fmi2GetFMUstate / fmi2DeSerializeFMUstate hand out: no state, only the owner
     (weakly; None after deserialization) so that serializing it can be refused in its log."""
@@ -225,8 +257,11 @@ class SteppedSlave(Fmi2Slave):
         self._input_names = tuple(v.name for v in self.variables if v.causality == "input")
         self._output_names = tuple(v.name for v in self.variables if v.causality == "output")
         self._u = np.array([float(v.start) for v in self.variables if v.causality == "input"])
+        self._u_view = memoryview(self._u)   # item assignment at half numpy's cost
+        self._inputs_unchecked = True   # inputs not yet checked finite (see do_step)
         self._y = np.array([float(v.start) for v in self.variables if v.causality == "output"])
         self._stepper = None
+        self._shim = _shim_status(self.resources, type(self).__name__)
         self._error: str | None = None   # the first refused call (error state)
         self._t, self._t_low = 0.0, 0.0   # the FMU's time, compensated (Neumaier) sum
         self._enter(INSTANTIATED)
@@ -273,9 +308,12 @@ class SteppedSlave(Fmi2Slave):
         return self._log(f"{self.instance_name}: {where} failed: {cause}", status)
 
     def _refuse(self, call: str, cause: str) -> None:
-        """A call FMI 2.0 answers with fmi2Error: log it, enter the error state (the first
-        refusal is kept and named by every later doStep)."""
+        """A call FMI 2.0 answers with fmi2Error: log it, answer fmi2Error through the
+        front, enter the error state (the first refusal is kept and named by every later
+        doStep)."""
         message = self._log(f"{self.instance_name}: {call} refused: {cause}", Fmi2Status.error)
+        if self._shim is not None:
+            self._shim(Fmi2Status.error.value)
         if self._state != FATAL:
             self._error = self._error or message
             self._enter(ERROR)
@@ -292,12 +330,14 @@ class SteppedSlave(Fmi2Slave):
         """Log and raise ``exc`` as a broken component's fmi2Fatal, keeping the instance
         freeable: after a Python exception pythonfmu 0.7 releases one reference each to
         the instance, its class and its log queue but keeps using them, and releases them
-        again in fmi2FreeInstance (PySlaveInstance::handle_py_exception); one reference
-        each is taken here for it."""
+        again in fmi2FreeInstance (PySlaveInstance::handle_py_exception).  The front
+        never calls pythonfmu again after its fmi2Fatal; without the front one reference
+        each is taken here for pythonfmu."""
         message = self._fail(where, f"{type(exc).__name__}: {exc}", Fmi2Status.fatal)
         self._enter(FATAL)
-        for obj in (self, type(self), self.log_queue):
-            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+        if self._shim is None:
+            for obj in (self, type(self), self.log_queue):
+                ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
         raise ComponentError(_fmi_text(message)) from exc
 
     # --- values -------------------------------------------------------------------------
@@ -338,6 +378,7 @@ class SteppedSlave(Fmi2Slave):
         for (kind, key), value in zip(entries, values):
             if _SOURCES[kind] == "input":
                 self._u[key] = value
+                self._inputs_unchecked = True
             else:
                 self._params[key] = cast(value)
 
@@ -361,13 +402,16 @@ class SteppedSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         if self._inputs_settable:
-            index, u = self._real_inputs, self._u
+            index, u = self._real_inputs, self._u_view
             try:   # inputs only, the exchange of every macro step
                 for vr, value in zip(vrs, values):
                     u[index[vr]] = value
-                return
             except KeyError:   # parameters, or a wrong reference: the checked path (sets again)
                 pass
+            else:
+                if not math.isfinite(sum(values)):   # NaN / inf (or an overflow)
+                    self._inputs_unchecked = True
+                return
         self._set("Real", vrs, values)
 
     def set_integer(self, vrs, values):
@@ -448,53 +492,55 @@ class SteppedSlave(Fmi2Slave):
         if self._allowed("fmi2Terminate", (STEPPING, STEP_FAILED)):
             self._enter(TERMINATED)
 
-    def _time_cause(self, t: float, dt: float) -> str:
-        """Why (t, dt) does not continue the FMU's time (the test is in :meth:`do_step`)."""
-        if not (math.isfinite(t) and 0.0 < dt < math.inf):
-            return (f"currentCommunicationPoint = {t!r} s and communicationStepSize = {dt!r} s "
-                    f"must be finite with a step > 0")
-        own = self._t + self._t_low
-        return (f"currentCommunicationPoint = {t!r} s differs from the FMU's time {own!r} s "
-                f"(start time plus the accepted steps) by {t - own!r} s; allowed: "
-                f"{TIME_RTOL!r} of the step")
+    def _refuse_step(self, t: float, dt: float) -> bool:
+        """Refuse a doStep in the wrong state or off the FMU's time (the test is in
+        :meth:`do_step`); False."""
+        if self._state == ERROR:
+            self._refuse(_step_text(t, dt), f"the instance is in the error state after: "
+                                            f"{self._error}; reset or free it")
+        elif self._state is not STEPPING:
+            self._allowed("fmi2DoStep", (STEPPING,))
+        elif not (math.isfinite(t) and 0.0 < dt < math.inf):
+            self._refuse(_step_text(t, dt), f"currentCommunicationPoint = {t!r} s and "
+                                            f"communicationStepSize = {dt!r} s must be finite "
+                                            f"with a step > 0")
+        else:
+            own = self._t + self._t_low
+            self._refuse(_step_text(t, dt), f"currentCommunicationPoint = {t!r} s differs from "
+                                            f"the FMU's time {own!r} s (start time plus the "
+                                            f"accepted steps) by {t - own!r} s; allowed: "
+                                            f"{TIME_RTOL!r} of the step")
+        return False
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         """One communication step: refused (error state) in the wrong state or at the
         wrong time; fmi2Discard with the state unchanged for a non-finite input; the
         stepper's refusal or a non-finite output is fmi2Discard in the step-failed state
         (the stepper may have advanced part of the step)."""
-        if self._state is not STEPPING:
-            if self._state == ERROR:
-                self._log(f"{self.instance_name}: {_step_text(current_time, step_size)} refused: "
-                          f"the instance is in the error state after: {self._error}; reset or "
-                          f"free it", Fmi2Status.error)
-            else:
-                self._allowed("fmi2DoStep", (STEPPING,))
-            return False
         t = self._t
         own = t + self._t_low
         # False for NaN, an infinite time or step, a step <= 0 and a time off TIME_RTOL
-        if not (0.0 < step_size < _INF and abs(current_time - own)
+        if not (self._state is STEPPING and 0.0 < step_size < _INF and abs(current_time - own)
                 <= TIME_RTOL * step_size + _TIME_ROUND * abs(own)):
-            self._refuse(_step_text(current_time, step_size),
-                         self._time_cause(current_time, step_size))
-            return False
-        if not math.isfinite(sum(self._u.tolist())):   # NaN / inf in the sum (or an overflow)
+            return self._refuse_step(current_time, step_size)
+        if self._inputs_unchecked:   # an input set since the last check may be NaN / inf
             cause = _non_finite("input", self._input_names, self._u.tolist())
             if cause is not None:
                 self._fail(_step_text(current_time, step_size), cause, Fmi2Status.discard)
                 return False
+            self._inputs_unchecked = False
         try:
             ok, cause = self._stepper.step(current_time, step_size, self._u)
-            if ok:
-                cause = _non_finite("output", self._output_names, self._y.tolist())
         except Exception as exc:
             self._raise_fatal(_step_text(current_time, step_size), exc)
-        if cause is None:
-            s = t + step_size   # the FMU's time, Neumaier's compensated sum
-            self._t_low += (t - s) + step_size if abs(t) >= step_size else (step_size - s) + t
-            self._t = s
-            return True
-        self._fail(_step_text(current_time, step_size), cause, Fmi2Status.discard)
-        self._enter(STEP_FAILED)
-        return False
+        if ok and not math.isfinite(sum(self._y.tolist())):   # NaN / inf (or an overflow)
+            cause = _non_finite("output", self._output_names, self._y.tolist())
+            ok = cause is None
+        if not ok:
+            self._fail(_step_text(current_time, step_size), cause, Fmi2Status.discard)
+            self._enter(STEP_FAILED)
+            return False
+        s = t + step_size   # the FMU's time, Neumaier's compensated sum
+        self._t_low += (t - s) + step_size if abs(t) >= step_size else (step_size - s) + t
+        self._t = s
+        return True

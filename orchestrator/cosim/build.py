@@ -60,6 +60,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from drillcosim.cosim import fmi_shim
 from drillcosim.fmus.common.fmi import SteppedSlave, Var
 
 FMUS_PACKAGE = Path(sys.modules[SteppedSlave.__module__].__file__).resolve().parents[1]
@@ -191,7 +192,8 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     ``project_files`` (files or package folders, default the components' package,
     carried as :data:`CARRIED_AS`) are copied into the FMU's resources without caches.
     A script inside that package is imported from there; any other script is carried as
-    ``<class>_model.py``.  The FMU is post-processed (module docstring) and must
+    ``<class>_model.py``.  The FMU is post-processed (module docstring), gets the linux64
+    front that answers fmi2Error (:func:`drillcosim.cosim.fmi_shim.install`) and must
     pass ``fmpy validate``.
     """
     from fmpy.validation import validate_fmu
@@ -237,6 +239,10 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
             while str(stage) in sys.path:
                 sys.path.remove(str(stage))
     _rewrite_model_description(fmu, cls.variables)
+    try:
+        fmi_shim.install(fmu, ident)
+    except fmi_shim.ShimError as exc:
+        raise BuildError(str(exc)) from None
     problems = validate_fmu(str(fmu))
     if problems:
         raise BuildError(f"{fmu} does not validate:\n" + "\n".join(problems))
