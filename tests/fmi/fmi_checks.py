@@ -3,8 +3,9 @@ the host fails the test instead of killing pytest):
 
     python fmi_checks.py FMU UNZIP_DIR   ->  one JSON line {check: null or failure text}
 
-Checks (FMI 2.0 sec. 4.2.4; pythonfmu 0.7 cannot answer fmi2Error, so a refused call is
-fmi2Error or, for a Python FMU, fmi2OK / fmi2Discard (doStep) with an fmi2Error log):
+Checks (FMI 2.0 sec. 4.2.4): a refused call is fmi2Error with an fmi2Error log message,
+or, for an FMU without drillcosim's linux64 front (``FRONT`` False, see
+drillcosim.cosim.fmi_shim), fmi2OK / fmi2Discard (doStep) with that log message.
 ``state``: wrong-state and wrong-variable calls refused, the instance freeable;
 ``inputs``: a NaN / inf Real input is fmi2Discard with a log naming it and the state
 unchanged (a retry continues exactly as a clean run); ``time``: a step off the FMU's time
@@ -17,7 +18,7 @@ import math
 import sys
 import traceback
 
-from fmi_harness import DISCARD, ERROR, OK, Instance
+from fmi_harness import DISCARD, ERROR, OK, Instance, has_front
 
 # Input values that keep every component moving (the FMUs' start values are mostly 0).
 INPUTS = {"V_b": 1e-3, "Omega_b": 10.0, "V_L": 1e-3, "Omega_L": 10.0, "Omega_0": 10.0,
@@ -25,10 +26,14 @@ INPUTS = {"V_b": 1e-3, "Omega_b": 10.0, "V_L": 1e-3, "Omega_L": 10.0, "Omega_0":
           "f_ratio": 0.01, "W_f": 100.0, "T_f": 1.0}
 
 
+FRONT = True
+"""Whether the FMU under test has the front (set from the FMU in :func:`main`)."""
+
+
 def refused(result, step: bool = False) -> bool:
     status, _, log = result
-    allowed = (DISCARD, ERROR) if step else (OK, ERROR)
-    return status in allowed and any(s == ERROR for s, _ in log)
+    answer = ERROR if FRONT else DISCARD if step else OK
+    return status == answer and any(s == ERROR for s, _ in log)
 
 
 class Check(AssertionError):
@@ -135,7 +140,7 @@ def check_saved_state(fmu, unzip):
     expect(not co.canGetAndSetFMUstate and not co.canSerializeFMUstate,
            "canGetAndSetFMUstate and canSerializeFMUstate are false")
     inst, _ = started(fmu, unzip)
-    r = inst.call("getFMUstate")
+    r = inst.get_fmu_state()
     expect(refused(r), "getFMUstate is refused", r)
     state = r[1]
     for call in (("setFMUstate", state), ("serializeFMUstate", state)):
@@ -148,16 +153,22 @@ def check_saved_state(fmu, unzip):
 CHECKS = {"state": check_state, "inputs": check_inputs, "time": check_time,
           "saved_state": check_saved_state}
 
-if __name__ == "__main__":
-    from drillcosim.cosim.master import init_numba_in_host
-    init_numba_in_host()
+def main(fmu: str, unzip: str) -> dict:
+    global FRONT
+    FRONT = has_front(fmu)
     results = {}
     for name, check in CHECKS.items():
         try:
-            check(*sys.argv[1:3])
+            check(fmu, unzip)
             results[name] = None
         except Check as exc:
             results[name] = str(exc)
         except Exception:
             results[name] = traceback.format_exc()
-    print(json.dumps(results))
+    return results
+
+
+if __name__ == "__main__":
+    from drillcosim.cosim.master import init_numba_in_host
+    init_numba_in_host()
+    print(json.dumps(main(*sys.argv[1:3])))

@@ -7,7 +7,8 @@ Random legal and illegal orders of setupExperiment, enter/exitInitializationMode
 and get (right and wrong variables, NaN / inf / finite inputs, parameters), doStep (on
 and off the FMU's time, odd steps), terminate, reset and the saved-state calls, ending
 with freeInstance.  Each call's status is checked against a model of FMI 2.0's state
-machine (sec. 4.2.4; refused = fmi_checks.refused); after fmi2Fatal only freeInstance.
+machine (sec. 4.2.4; refused = fmi_checks.refused: fmi2Error, or without the linux64
+front fmi2OK / fmi2Discard, with an fmi2Error log); after fmi2Fatal only freeInstance.
 Before each sequence runs it is written to TRACE, so a crash names its sequence.
 Finite inputs stay within |x| <= 1e3 (the bit-rock's transport sub-steps grow with the
 speeds, without a bound yet).
@@ -17,10 +18,11 @@ from __future__ import annotations
 import math
 import sys
 
+import fmi_checks
 from hypothesis import HealthCheck, given, seed, settings, strategies as st
 
 from fmi_checks import INPUTS, refused
-from fmi_harness import DISCARD, ERROR, FATAL, OK, Instance
+from fmi_harness import DISCARD, ERROR, OK, Instance, has_front
 
 GETTABLE = ("init", "step", "failed", "terminated", "error")
 SPECIAL = (math.nan, math.inf, -math.inf)
@@ -131,7 +133,7 @@ class Model:
         elif kind == "get_wrong":
             self.refuse(inst.call("getReal", [10 ** 6]), "getReal of an unknown reference")
         elif kind == "saved_state":
-            r = inst.call("getFMUstate")
+            r = inst.get_fmu_state()
             self.refuse(r, "getFMUstate")
             self.refuse(inst.call("setFMUstate", r[1]), "setFMUstate")
             inst.call("freeFMUstate", r[1])
@@ -168,6 +170,7 @@ class Model:
 
 def main(seed_value: int, examples: int, trace: str, pairs: list[tuple[str, str]]):
     for fmu, unzip in pairs:
+        fmi_checks.FRONT = has_front(fmu)
         probe = Instance(fmu, unzip, "shape")
         n_in, n_par = len(probe.names("input")), len(probe.names("parameter"))
         probe.call("freeInstance")

@@ -3,12 +3,22 @@ instance, every call answering (status, value, log messages of that call) instea
 raising.  Run inside a subprocess (a crash of the host must not take pytest with it)."""
 from __future__ import annotations
 
+import ctypes
+import zipfile
+
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+
+
+def has_front(fmu: str) -> bool:
+    """True if the FMU's linux64 binary is drillcosim's front over pythonfmu's library
+    (drillcosim.cosim.fmi_shim), which answers refused calls with fmi2Error."""
+    from drillcosim.cosim.fmi_shim import INNER_NAME
+    return f"binaries/linux64/{INNER_NAME}" in zipfile.ZipFile(fmu).namelist()
 
 
 class Instance:
@@ -45,3 +55,11 @@ class Instance:
         except FMICallException as exc:
             value, status = None, exc.status
         return status, value, self.log[mark:]
+
+    def get_fmu_state(self):
+        """fmi2GetFMUstate as ``call`` answers, but the state pointer is returned whatever
+        the status (fmpy's wrapper drops it when the call is refused)."""
+        from fmpy.fmi2 import fmi2FMUstate
+        state, mark = fmi2FMUstate(), len(self.log)
+        status = self.fmu.dll.fmi2GetFMUstate(self.fmu.component, ctypes.byref(state))
+        return status, state, self.log[mark:]

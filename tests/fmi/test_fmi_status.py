@@ -1,13 +1,17 @@
 """Every project FMU answers FMI 2.0's state machine (fmi_checks.py, one subprocess per FMU,
 so that a crash of the host is a failed test): wrong-state and wrong-variable calls refused
-and the instance freeable; NaN / inf inputs discarded with the state unchanged; steps off
-the FMU's time or after terminate refused; the unsupported saved-state calls refused."""
+(fmi2Error) and the instance freeable; NaN / inf inputs discarded with the state unchanged;
+steps off the FMU's time or after terminate refused; the unsupported saved-state calls
+refused."""
 import json
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from drillcosim.cosim.fmi_shim import compiler
+from fmi_harness import has_front
 
 HERE = Path(__file__).parent
 MODELS = ("DrillPipe", "BitRock", "BhaAst", "LumpedPipe", "BhaLumped")
@@ -30,6 +34,12 @@ def results(project_fmus):
 
 def test_the_five_project_fmus_are_checked(results):
     assert sorted(results) == sorted(MODELS)
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler: FMUs keep pythonfmu's binary")
+def test_the_project_fmus_answer_through_the_front(project_fmus):
+    """With a C compiler the checks below hold fmi2Error as the answer of a refused call."""
+    assert {m: has_front(fmu) for m, (fmu, _) in project_fmus.items()} == dict.fromkeys(MODELS, True)
 
 
 @pytest.mark.parametrize("model", MODELS)
