@@ -1,7 +1,12 @@
-"""drillcosim.fmus.common.fmi without an FMU: the slave classes driven directly from Python."""
+"""drillcosim.fmus.common.fmi without an FMU: the slave classes driven directly from Python
+(no linux64 front: refused calls are logged, the statuses the front would answer are
+recorded where a test needs them)."""
+import ctypes
 import dataclasses
+import gc
 import math
 import re
+import sys
 
 import numpy as np
 import pytest
@@ -203,3 +208,43 @@ def test_time_check_accepts_the_communication_points_of_usual_masters(master):
             t += h
     assert not slave.do_step(t + h if master == "t += h" else 0.3 + n * h + h, h)  # a skipped step
     assert "differs from the FMU's time" in errors(slave)[-1]
+
+
+def test_refused_calls_and_only_they_set_fmi2_error_through_the_front():
+    """Behind the linux64 front the slave sets fmi2Error (3) for each refused call; legal
+    calls, a discarded step and gets in the error state set nothing."""
+    statuses = []
+    slave = ToyMass(instance_name="m")
+    slave._shim = statuses.append
+    assert slave.do_step(0.0, 0.1) is False and statuses == [3]   # before initialization
+    slave = ToyFail(instance_name="fail")
+    slave._shim = statuses.append
+    slave.set_real([vr(slave, "t_fail")], [0.1])
+    initialized(slave)
+    assert slave.do_step(0.0, 0.1) is True and statuses == [3]
+    assert slave.do_step(0.1, 0.1) is False and statuses == [3]   # discard: pythonfmu's own
+    slave.set_real([vr(slave, "t_fail")], [1.0])                  # a fixed parameter
+    assert statuses == [3, 3]
+    assert slave.get_real([vr(slave, "y")]) == [0.1] and statuses == [3, 3]
+    assert slave.do_step(0.1, 0.1) is False and statuses == [3, 3, 3]
+
+
+@pytest.mark.parametrize("front", [False, True])
+def test_fatal_takes_pythonfmu_references_only_without_the_front(front):
+    """pythonfmu releases the instance's references at fmi2Fatal and again at
+    fmi2FreeInstance unless the front stops the second release."""
+    slave = ToyFail(instance_name="fail")
+    slave._shim = [].append if front else None
+    slave.set_string([vr(slave, "mode")], ["error"])
+    slave.set_real([vr(slave, "t_fail")], [0.0])
+    initialized(slave)
+    objects = (slave, type(slave), slave.log_queue)
+    held = [sys.getrefcount(o) for o in objects]
+    try:
+        slave.do_step(0.0, 0.1)
+    except ComponentError:
+        pass
+    gc.collect()   # the exception's frames
+    assert [sys.getrefcount(o) for o in objects] == [n + (0 if front else 1) for n in held]
+    for obj in objects[: 0 if front else 3]:
+        ctypes.pythonapi.Py_DecRef(ctypes.py_object(obj))   # what pythonfmu would release
