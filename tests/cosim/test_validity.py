@@ -2,13 +2,12 @@
 monolithic solver's at macro step = PDE step, a verdict, and the state bound that stops
 diverging couplings and runs far outside the model."""
 import math
-import subprocess
-import sys
 
 import pytest
 
 from drillcosim.cosim.master import simulate
-from drillcosim.cosim.system import parse_system
+from cosim_systems import toml
+from drillcosim.cosim.system import SystemFileError, load_system, parse_system
 from drillcosim.presets import chapter5
 from drillcosim.solvers.chapter5 import initial_model, simulate as monolithic
 from drillcosim.systems.chapter5 import system_description
@@ -65,19 +64,18 @@ def test_jacobi_divergence_stops_early_and_keeps_its_rows(drill_fmus):
     assert run.rows == len(run.time) == round(run.time[-1] / 0.01) + 1
 
 
-def test_stiff_ast_spring_ends_with_component_time_and_cause(drill_fmus, tmp_path):
-    """K_b = 1e12 N/m: the bit speed explodes within a few steps; the run must end (in a
-    subprocess with a timeout, so a hang fails the test instead of the suite)."""
+def test_stiff_ast_spring_is_refused_at_load(drill_fmus, tmp_path):
+    """K_b = 1e12 N/m made the bit speed explode and the run hang; it is outside the spring's
+    physical range, so the system file is refused before any FMU runs, naming the file, the
+    component, the key, the value, the range and where the bound comes from."""
     data = system_description(chapter5(model="AST"), drill_fmus, 5.0)
     data["components"]["bha"]["parameters"]["K_b"] = 1e12
-    script = (f"from drillcosim.cosim.master import simulate\n"
-              f"from drillcosim.cosim.system import parse_system\n"
-              f"r = simulate(parse_system({data!r}), out_dir={str(tmp_path)!r})\n"
-              f"print(r.status, r.rows, r.message, sep='\\n')\n")
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=300)
-    assert out.returncode == 0, out.stderr
-    status, rows, message = out.stdout.splitlines()[:3]
-    assert status == "out_of_bounds" and int(rows) >= 2
-    assert message.startswith("component 'bitrock': output d = ") and " at t = " in message
-    assert (tmp_path / "metadata.json").is_file()
+    path = tmp_path / "stiff.toml"
+    path.write_text(toml(data))
+    with pytest.raises(SystemFileError) as err:
+        load_system(path)
+    message = str(err.value)
+    assert message.startswith(f"{path}: components.bha.parameters.K_b = 1000000000000.0: "
+                              "BHAParams.K_b = 1000000000000.0 is outside the allowed range "
+                              "(0, 1e+09] (chosen: ten times the axial stiffness")
+    assert "\n" not in message
