@@ -287,13 +287,13 @@ class BitRockStepper:
         done, status = bitrock_steps(m, dt, (self.t0, self.k), u, st, law, y)
         self.k += done
         if status not in (BR_OK, BR_BACKWARD):
-            raise self.failure(status, dt, u[:4].tolist())
+            raise self.failure(status, dt, u[:4].tolist(), self.t)
         return done, status
 
-    def failure(self, status: int, dt: float, inputs) -> Exception:
-        """The error of a step refused with ``status`` at the current time; ``inputs`` the
-        kinematics (V_b, Omega_b, U_b, Phi_b) it was given."""
-        where = f"bit-rock at t = {self.t!r} s"
+    def failure(self, status: int, dt: float, inputs, t: float) -> Exception:
+        """The error of the step at time t refused with ``status`` (:func:`bitrock_step`);
+        ``inputs`` the kinematics (V_b, Omega_b, U_b, Phi_b) it was given."""
+        where = f"{self.component} at t = {t!r} s"
         V_b, Omega_b, U_b, Phi_b = inputs
         if status == BR_HISTORY_SHORT:
             return self.delay.too_short(self.t0 + (self.k + 0.5) * dt)

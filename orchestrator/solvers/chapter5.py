@@ -176,9 +176,8 @@ def _failure(code: int, model: DistributedModel, done: int) -> str:
     if component == PIPE_FAILED:
         return f"drillpipe at t = {t_fail:.6g} s: non-finite outputs {model.pipe.y[:4].tolist()}; {state}"
     if component == BITROCK_FAILED:
-        y = bha.y
-        cause = str(model.bitrock.failure(status, dt, (y[2], y[3], y[4], y[5])))
-        return f"bitrock at t = {t_fail:.6g} s: {cause.split(': ', 1)[1]}; {state}"
+        V_b, Omega_b, U_b, Phi_b = bha.y[2:6].tolist()
+        return f"{model.bitrock.failure(status, dt, (V_b, Omega_b, U_b, Phi_b), t_fail)}; {state}"
     cause = ("wear-flat prox (5.40) not converged" if status == STEP_NOT_CONVERGED else
              "invalid input (non-finite force)" if status == STEP_BAD_INPUT else
              "non-finite BHA state")
