@@ -18,6 +18,14 @@ Delassus matrix G = dt W^T M^-1 W of the step dt; ``S = (q, u, lam, saved, gam, 
 the state, the state at the start of the last step tried, work space and the W_L, T_L of
 the last step tried; ``f = (W_L, T_L, W_c, T_c, W_f_max, f_ratio)``, the inputs held over
 the step.
+
+Roundings.  M^-1 is applied in one of two roundings of the same products: chapter 5 with
+the Delassus entries (dt H / M, (dt / M) lambda, as 5.36-5.39 write it), the lumped models
+(constant STAB) with the inverse mass matrix on the generalized forces (dt (M^-1 H), as
+Algorithm B.1 writes it).  They agree to round-off (tests/lumped/test_spatial.py), but
+stick-slip runs amplify round-off, and runs of each family that the tests compare with the
+thesis (the chapter-4 AST harmonic, the chapter-5 wave coupling at 20 ms macro steps)
+change with it; so each family keeps the rounding it was validated with.
 """
 from __future__ import annotations
 
@@ -33,9 +41,12 @@ from .spatial import MAX_SWEEPS, ast_contact_directions, contact_solve, delassus
 # (BM); chapter 5 M_a g or M g, the lumped models 0 (their pipe's W_L carries it).  W_B:
 # AST, weight on the section below the tool (M_b g; lumped W_bs).  WAVE: 1 if W_L, T_L
 # close the pipe's transmission line at every step (impedances Z_A, Z_T), else 0.
+# STAB: 1 for the lumped models, which carry the stabilizer contacts (friction off when
+# their disc radii RHO_1, RHO_2 are zero), 0 for chapter 5 (module doc, Roundings).
 (ALPHA, K_B, D_B, D_PHI_A, D_PHI_B, W_A, W_B, M, I, D_PHI, R, RHO_1, RHO_2, TOL, MAX_ITER,
- SWEEPS, Z_A, Z_T, WAVE) = range(19)
-N_CONSTANTS = 19
+ SWEEPS, Z_A, Z_T, WAVE, STAB) = range(20)
+N_CONSTANTS = 20
+
 
 STEP_OK, STEP_BAD_INPUT, STEP_NOT_CONVERGED, STEP_NON_FINITE = 0, 1, 2, 3
 """Status codes of :func:`bha_step`."""
@@ -45,23 +56,25 @@ N_CONTRACT = 10
 stabilizer forces and the sweeps (lumped, with the stabilizer)."""
 
 
-def bha_constants(p, *, W_a: float, W_b: float, radius: float = 0.0,
-                  rho=(0.0, 0.0)) -> np.ndarray:
+def bha_constants(p, *, W_a: float, W_b: float, stabilizer=None) -> np.ndarray:
     """The constants c of a :class:`~drillcosim.fmus.bha_ast.params.BHAParams` ``p`` (module
-    doc), force coupling.  ``radius``: the stabilizer radius R; ``rho``: disc radii of its
-    friction (0: off).
+    doc), force coupling.  ``stabilizer``: None (chapter 5) or (R, rho_1, rho_2), the
+    stabilizer radius and the disc radii of its friction (0: off).
     """
     c = np.zeros(N_CONSTANTS)
     c[[ALPHA, K_B, D_B, D_PHI_A, D_PHI_B, M, I, D_PHI]] = (
         p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, p.M, p.I, p.D_phi)
-    c[[W_A, W_B, R, RHO_1, RHO_2]] = W_a, W_b, radius, rho[0], rho[1]
+    c[[W_A, W_B]] = W_a, W_b
+    if stabilizer is not None:
+        c[[STAB, R, RHO_1, RHO_2]] = 1.0, *stabilizer
     c[[TOL, MAX_ITER, SWEEPS]] = p.prox_tol, p.prox_max_iter, MAX_SWEEPS
     return c
 
 
 def bha_matrices(ast: bool, c: np.ndarray, p, dt: float):
-    """(Minv, G) of the step dt: the AST inverse mass matrix (zeros for BM) and the
-    Delassus matrix of the contacts (4 x 4 BM, 6 x 6 AST)."""
+    """(Minv, G) of the step dt: the inverse mass matrix (BM: diag(1/M, 1/I) in the upper
+    left corner) and the Delassus matrix of the contacts (4 x 4 BM, 6 x 6 AST), BM in the
+    family's rounding (module doc, Roundings)."""
     Minv = np.zeros((3, 3))
     if ast:
         ast_inverse_mass(p.M_a, p.I_a, p.M_b, p.I_b, p.alpha, Minv)
@@ -70,13 +83,18 @@ def bha_matrices(ast: bool, c: np.ndarray, p, dt: float):
         G = np.empty((6, 6))
         delassus(dt, Minv, Wc, G)
         return Minv, G
-    return Minv, bm_delassus(dt, c[M], c[I], c[R])
+    Minv[0, 0], Minv[1, 1] = 1.0 / c[M], 1.0 / c[I]
+    if c[STAB] == 0.0:
+        return Minv, bm_delassus(dt, c[M], c[I], c[R])
+    Wc = np.array([[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, c[R]]])    # (2.3)
+    G = np.empty((4, 4))
+    delassus(dt, Minv[:2, :2].copy(), Wc, G)
+    return Minv, G
 
 
 def bm_delassus(dt: float, M: float, I: float, R: float) -> np.ndarray:
     """G = dt W^T M^-1 W of the BM contacts, W = [[1, 0, 1, 0], [0, 1, 0, R]] (2.3),
-    M = diag(M, I), entries written as dt / M so that the wear-flat block is the one of
-    (5.40) exactly."""
+    M = diag(M, I), in chapter 5's rounding dt / M (module doc, Roundings)."""
     G = np.zeros((4, 4))
     G[0, 0] = G[0, 2] = G[2, 0] = G[2, 2] = dt / M
     G[1, 1] = dt / I
@@ -86,26 +104,41 @@ def bm_delassus(dt: float, M: float, I: float, R: float) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def bm_step(dt, c, G, f, q, u, lam, gam):
+def bm_step(dt, c, Minv, G, f, q, u, lam, gam):
     """One Moreau midpoint step of the BM model, eqs. (5.36)-(5.38) with (5.18) / (2.2)-(2.3).
 
     H = [W_L + W_A - W_c, T_L - T_c - D_phi Omega_b]; the wear-flat acts on [V_b, Omega_b],
-    the stabilizer disc on [V_b, R Omega_b].  Returns (sweeps, prox iterations, converged).
+    the stabilizer disc on [V_b, R Omega_b]; M^-1 in the family's rounding (module doc,
+    Roundings).
+    Returns (sweeps, prox iterations, converged).
     """
     W_L, T_L, W_c, T_c, W_f_max, f_ratio = f
+    lumped = c[STAB] != 0.0
     h = 0.5 * dt
     U_b_M = q[0] + h * u[0]
     Phi_b_M = q[1] + h * u[1]
-    v_a = u[0] + dt * (W_L + c[W_A] - W_c) / c[M]
-    v_t = u[1] + dt * (T_L - T_c - c[D_PHI] * u[1]) / c[I]
+    H0 = W_L + c[W_A] - W_c
+    H1 = T_L - T_c - c[D_PHI] * u[1]
+    if lumped:
+        v_a = u[0] + dt * (Minv[0, 0] * H0)
+        v_t = u[1] + dt * (Minv[1, 1] * H1)
+    else:
+        v_a = u[0] + dt * H0 / c[M]
+        v_t = u[1] + dt * H1 / c[I]
     gam[0] = v_a
     gam[1] = v_t
     gam[2] = v_a
     gam[3] = c[R] * v_t
     sweeps, n_iter, ok = contact_solve(gam, G, W_f_max, f_ratio, c[RHO_1], 0.0, c[TOL],
                                        int(c[MAX_ITER]), int(c[SWEEPS]), lam)
-    u[0] = v_a + G[0, 0] * (lam[0] + lam[2])
-    u[1] = v_t + G[1, 1] * (lam[1] + c[R] * lam[3])
+    F0 = lam[0] + lam[2]
+    F1 = lam[1] + c[R] * lam[3]
+    if lumped:
+        u[0] = v_a + dt * (Minv[0, 0] * F0)
+        u[1] = v_t + dt * (Minv[1, 1] * F1)
+    else:
+        u[0] = v_a + G[0, 0] * F0
+        u[1] = v_t + G[1, 1] * F1
     q[0] = U_b_M + h * u[0]
     q[1] = Phi_b_M + h * u[1]
     return sweeps, n_iter, ok
@@ -135,8 +168,9 @@ def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
     H from :func:`ast_forces` (5.22b / 2.5 / 4.38b).  The
     generalized contact force F = W lam (2.5): wear-flat on U_b, Phi_b; the upper disc on
     U and, through the spline, R [1/alpha, -1/alpha, 1]; the lower disc on U_b, R Phi_b.
-    The bit's rows of u^E use the Delassus entries G[0:2, 0:2] = dt Minv[1:, 1:].
-    Returns (sweeps, prox iterations, converged).
+    M^-1 in the family's rounding (module doc, Roundings; chapter 5: the bit's rows of u^E
+    with the Delassus entries G[0:2, 0:2] = dt Minv[1:, 1:]).  Returns (sweeps, prox
+    iterations, converged).
     """
     W_f_max, f_ratio = f[4], f[5]
     h = 0.5 * dt
@@ -161,8 +195,12 @@ def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
     F1 = lam[0] - k * lam[3] + lam[4]
     F2 = lam[1] + R_ * lam[3] + R_ * lam[5]
     u[0] = v_L + dt * (Minv[0, 0] * F0 + Minv[0, 1] * F1 + Minv[0, 2] * F2)
-    u[1] = v_a + G[0, 0] * F1 + G[0, 1] * F2 + dt * Minv[1, 0] * F0
-    u[2] = v_t + G[0, 1] * F1 + G[1, 1] * F2 + dt * Minv[2, 0] * F0
+    if c[STAB] != 0.0:
+        u[1] = v_a + dt * (Minv[1, 0] * F0 + Minv[1, 1] * F1 + Minv[1, 2] * F2)
+        u[2] = v_t + dt * (Minv[2, 0] * F0 + Minv[2, 1] * F1 + Minv[2, 2] * F2)
+    else:
+        u[1] = v_a + G[0, 0] * F1 + G[0, 1] * F2 + dt * Minv[1, 0] * F0
+        u[2] = v_t + G[0, 1] * F1 + G[1, 1] * F2 + dt * Minv[2, 0] * F0
     q[0] = U_L_M + h * u[0]
     q[1] = U_b_M + h * u[1]
     q[2] = Phi_b_M + h * u[2]
@@ -196,7 +234,7 @@ def bha_step(dt, K, S, f):
     if nq == 3:
         sweeps, n_iter, ok = ast_step(dt, c, Minv, G, f, q, u, lam, gam)
     else:
-        sweeps, n_iter, ok = bm_step(dt, c, G, f, q, u, lam, gam)
+        sweeps, n_iter, ok = bm_step(dt, c, Minv, G, f, q, u, lam, gam)
     if not ok:
         return STEP_NOT_CONVERGED, sweeps, n_iter
     if not math.isfinite(q[0] + q[1] + q[nq - 1] + u[0] + u[1] + u[nq - 1]):

@@ -58,11 +58,10 @@ class BHAStepper:
         if weights is None:
             weights = (p.M_a * p.g, p.M_b * p.g) if self.ast else (p.M * p.g, 0.0)
         self.stabilizer = stabilizer
-        R, rho = 0.0, (0.0, 0.0)
-        if stabilizer is not None:
-            R, rho = stabilizer.R, disc_radii(p.model, stabilizer, p.g)
-        self.constants = moreau.bha_constants(p, W_a=weights[0], W_b=weights[1], radius=R,
-                                               rho=rho)
+        contacts = None if stabilizer is None else (
+            stabilizer.R, *disc_radii(p.model, stabilizer, p.g))
+        self.constants = moreau.bha_constants(p, W_a=weights[0], W_b=weights[1],
+                                              stabilizer=contacts)
         self._dt = 0.0
         self.Minv, self.G = moreau.bha_matrices(self.ast, self.constants, p, 1.0)
         self._saved = np.empty((3, self.lam.shape[0]))

@@ -33,13 +33,15 @@ def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, 
 
 def bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio, tol, max_iter, q, u,
             lam, fn=moreau.bm_step):
-    """moreau.bm_step with its constants packed from scalars, as :func:`ast_step`."""
+    """moreau.bm_step with its constants packed from scalars, as :func:`ast_step` (chapter 5's
+    rounding)."""
     c = np.zeros(moreau.N_CONSTANTS)
     c[[moreau.M, moreau.I, moreau.D_PHI, moreau.W_A, moreau.TOL, moreau.MAX_ITER,
        moreau.SWEEPS]] = M, I, D_phi, W_g, tol, max_iter, 1
     lam4 = np.zeros(4)
     lam4[:2] = lam
-    _, n_iter, ok = fn(dt, c, moreau.bm_delassus(dt, M, I, 0.0),
+    Minv = np.diag([1.0 / M, 1.0 / I, 0.0])
+    _, n_iter, ok = fn(dt, c, Minv, moreau.bm_delassus(dt, M, I, 0.0),
                        (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam4, np.empty(4))
     lam[:] = lam4[:2]
     return n_iter, ok

@@ -210,16 +210,17 @@ def _bm_textbook():
     P = 1.2e5                                 # weight pressing the bit, below W_f_max
     decel = (F_RATIO * P + s.stabilizer.R * rho) / s.bha.I
     c = np.zeros(moreau.N_CONSTANTS)
-    c[[moreau.M, moreau.I, moreau.R, moreau.RHO_1, moreau.TOL, moreau.MAX_ITER, moreau.SWEEPS]] = (
-        s.bha.M, s.bha.I, s.stabilizer.R, rho, 1e-12, 200, spatial.MAX_SWEEPS)
-    return dt, Minv, (c, moreau.bm_delassus(dt, s.bha.M, s.bha.I, s.stabilizer.R)), rho, P, decel
+    c[[moreau.M, moreau.I, moreau.R, moreau.RHO_1, moreau.TOL, moreau.MAX_ITER, moreau.SWEEPS,
+       moreau.STAB]] = (s.bha.M, s.bha.I, s.stabilizer.R, rho, 1e-12, 200, spatial.MAX_SWEEPS, 1)
+    Minv3, G = moreau.bha_matrices(False, c, s.bha, dt)
+    return dt, Minv, (c, Minv3, G), rho, P, decel
 
 
 def _step(dt, args, P, u, lam):
     """The BM Moreau step with only P pushing the bit (no damping, weight or cutting)."""
-    c, G = args
-    sweeps, _, ok = moreau.bm_step(dt, c, G, (P, 0.0, 0.0, 0.0, W_F_MAX, F_RATIO), np.zeros(2),
-                                   u, lam, np.empty(4))
+    c, Minv, G = args
+    sweeps, _, ok = moreau.bm_step(dt, c, Minv, G, (P, 0.0, 0.0, 0.0, W_F_MAX, F_RATIO),
+                                   np.zeros(2), u, lam, np.empty(4))
     return sweeps, ok
 
 

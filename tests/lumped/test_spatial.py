@@ -89,9 +89,9 @@ def _steps(p, dt, f, q0, u0, **kw):
 
 @pytest.mark.parametrize("model", ["BM", "AST"])
 def test_without_stabilizer_friction_the_step_is_the_chapter5_step(model):
-    """Theta = 0 (rho = 0): the step with the stabilizer option (its radius R, the lumped
-    weights) is the step without it, bit for bit; and with the weight of chapter 5's W_g
-    moved into the lumped pipe's W_L it is chapter 5's step to round-off."""
+    """Theta = 0 (rho = 0): the lumped step (the stabilizer contacts carrying nothing, the
+    lumped rounding) equals the chapter-5 step to round-off, with the same weights and with
+    the weight of chapter 5's W_g moved into the lumped pipe's W_L."""
     p, dt = BHAParams(model=model), 1e-3
     off = StabilizerParams(Theta=0.0)
     n = 3 if model == "AST" else 2
@@ -102,17 +102,16 @@ def test_without_stabilizer_friction_the_step_is_the_chapter5_step(model):
              RNG.uniform(0, 4e3), 93e3, 0.05)
         q0 = RNG.normal(size=n) * 0.01
         u0 = RNG.normal(size=n) * ([0.01] * (n - 1) + [5])
-        plain = _steps(p, dt, f, q0, u0, weights=(0.0, W_b))
-        option = _steps(p, dt, f, q0, u0, weights=(0.0, W_b), stabilizer=off)
-        assert plain[0] == option[0]
-        for a, b in zip(plain[1:], option[1:]):
-            assert np.array_equal(a, b[:a.shape[0]])
-        chapter5 = _steps(p, dt, (f[0] - W_a, *f[1:]), q0, u0)
-        assert plain[0] == chapter5[0]
-        if plain[0] == moreau.STEP_OK:
-            # the JOR iterates stop within tol = 1e-12 of their sets: same fixed point
-            np.testing.assert_allclose(chapter5[2], plain[2], rtol=1e-9, atol=1e-12)
-            np.testing.assert_allclose(chapter5[1], plain[1], rtol=1e-12, atol=1e-15)
+        lumped = _steps(p, dt, f, q0, u0, weights=(0.0, W_b), stabilizer=off)
+        for chapter5 in (_steps(p, dt, f, q0, u0, weights=(0.0, W_b)),
+                         _steps(p, dt, (f[0] - W_a, *f[1:]), q0, u0)):
+            assert lumped[0] == chapter5[0]
+            if lumped[0] == moreau.STEP_OK:
+                # the JOR iterates stop within tol = 1e-12 of their sets: same fixed point
+                np.testing.assert_allclose(chapter5[2], lumped[2], rtol=1e-9, atol=1e-12)
+                np.testing.assert_allclose(chapter5[1], lumped[1], rtol=1e-12, atol=1e-15)
+                np.testing.assert_allclose(chapter5[3][:2], lumped[3][:2], rtol=1e-12,
+                                           atol=1e-9)
 
 
 def test_contact_directions_match_the_spline_kinematics():
