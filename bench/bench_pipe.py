@@ -31,9 +31,10 @@ N_BLADES = 6  # Table B.2
 
 @numba.njit
 def _pipe_loop(inv, n, u, c):
+    alpha_a, beta_a, alpha_t, beta_t = inv
     W = 0.0
     for _ in range(n):
-        W += kernels.pipe_step(inv, u, c)[0]
+        W += kernels.pipe_step(alpha_a, beta_a, alpha_t, beta_t, u, c)[0]
     return W
 
 
@@ -72,7 +73,7 @@ def main():
     t_pipe = best_ns(lambda n: _pipe_loop(arrays, n, inputs, consts), 200_000)
     t_cut = best_ns(lambda n: _transport_loop(upsilon, n, V_0, rig.Omega_0, g.dt, N_BLADES),
                     200_000)
-    t_pipe_py = best_ns(lambda n: [kernels.pipe_step(arrays, inputs, consts)
+    t_pipe_py = best_ns(lambda n: [kernels.pipe_step(*arrays, inputs, consts)
                                    for _ in range(n)], 20_000)
     t_stepper = best_ns(lambda n: [s.step(*inputs) for _ in range(n)], 20_000)
 

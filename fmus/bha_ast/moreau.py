@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import ast_inverse_mass, ast_omega_L, ast_phi_L
+from .kernels import ast_inverse_mass, ast_omega_L, ast_phi_L, wearflat_prox
 from .spatial import MAX_SWEEPS, ast_contact_directions, contact_solve, delassus
 
 # Layout of the constants c.  W_A: weight on the upper section (AST) or on the whole BHA
@@ -104,6 +104,24 @@ def bm_delassus(dt: float, M: float, I: float, R: float) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
+def _wearflat(c, G, W_f_max, f_ratio, lam, v_a, v_t):
+    """Chapter 5's contact forces: the wear-flat prox alone (5.40) at the free bit velocity
+    (v_a, v_t); (1 sweep, prox iterations, converged)."""
+    n_iter, ok = wearflat_prox(v_a, v_t, G[0, 0], G[0, 1], G[1, 1], W_f_max, f_ratio, c[TOL],
+                               int(c[MAX_ITER]), lam)
+    return 1, n_iter, ok
+
+
+@njit(cache=True, inline="always")
+def _contact_solve(c, G, W_f_max, f_ratio, lam, gam):
+    """The lumped models' contact forces: every law of the step at the contact velocities
+    gam (:func:`~drillcosim.fmus.bha_ast.spatial.contact_solve`); (sweeps, prox iterations,
+    converged)."""
+    return contact_solve(gam, G, W_f_max, f_ratio, c[RHO_1], c[RHO_2], c[TOL],
+                         int(c[MAX_ITER]), int(c[SWEEPS]), lam)
+
+
+@njit(cache=True, inline="always")
 def bm_step(dt, c, Minv, G, f, q, u, lam, gam):
     """One Moreau midpoint step of the BM model, eqs. (5.36)-(5.38) with (5.18) / (2.2)-(2.3).
 
@@ -125,20 +143,18 @@ def bm_step(dt, c, Minv, G, f, q, u, lam, gam):
     else:
         v_a = u[0] + dt * H0 / c[M]
         v_t = u[1] + dt * H1 / c[I]
-    gam[0] = v_a
-    gam[1] = v_t
-    gam[2] = v_a
-    gam[3] = c[R] * v_t
-    sweeps, n_iter, ok = contact_solve(gam, G, W_f_max, f_ratio, c[RHO_1], 0.0, c[TOL],
-                                       int(c[MAX_ITER]), int(c[SWEEPS]), lam)
-    F0 = lam[0] + lam[2]
-    F1 = lam[1] + c[R] * lam[3]
     if lumped:
-        u[0] = v_a + dt * (Minv[0, 0] * F0)
-        u[1] = v_t + dt * (Minv[1, 1] * F1)
+        gam[0] = v_a
+        gam[1] = v_t
+        gam[2] = v_a
+        gam[3] = c[R] * v_t
+        sweeps, n_iter, ok = _contact_solve(c, G, W_f_max, f_ratio, lam, gam)
+        u[0] = v_a + dt * (Minv[0, 0] * (lam[0] + lam[2]))
+        u[1] = v_t + dt * (Minv[1, 1] * (lam[1] + c[R] * lam[3]))
     else:
-        u[0] = v_a + G[0, 0] * F0
-        u[1] = v_t + G[1, 1] * F1
+        sweeps, n_iter, ok = _wearflat(c, G, W_f_max, f_ratio, lam, v_a, v_t)
+        u[0] = v_a + G[0, 0] * lam[0]
+        u[1] = v_t + G[1, 1] * lam[1]
     q[0] = U_b_M + h * u[0]
     q[1] = Phi_b_M + h * u[1]
     return sweeps, n_iter, ok
@@ -181,26 +197,27 @@ def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
     v_L = u[0] + dt * (Minv[0, 0] * H0 + Minv[0, 1] * H1 + Minv[0, 2] * H2)
     v_a = u[1] + dt * (Minv[1, 0] * H0 + Minv[1, 1] * H1 + Minv[1, 2] * H2)
     v_t = u[2] + dt * (Minv[2, 0] * H0 + Minv[2, 1] * H1 + Minv[2, 2] * H2)
-    R_ = c[R]
-    k = R_ / c[ALPHA]
-    gam[0] = v_a
-    gam[1] = v_t
-    gam[2] = v_L
-    gam[3] = k * v_L - k * v_a + R_ * v_t
-    gam[4] = v_a
-    gam[5] = R_ * v_t
-    sweeps, n_iter, ok = contact_solve(gam, G, W_f_max, f_ratio, c[RHO_1], c[RHO_2], c[TOL],
-                                       int(c[MAX_ITER]), int(c[SWEEPS]), lam)
-    F0 = lam[2] + k * lam[3]
-    F1 = lam[0] - k * lam[3] + lam[4]
-    F2 = lam[1] + R_ * lam[3] + R_ * lam[5]
-    u[0] = v_L + dt * (Minv[0, 0] * F0 + Minv[0, 1] * F1 + Minv[0, 2] * F2)
     if c[STAB] != 0.0:
+        R_ = c[R]
+        k = R_ / c[ALPHA]
+        gam[0] = v_a
+        gam[1] = v_t
+        gam[2] = v_L
+        gam[3] = k * v_L - k * v_a + R_ * v_t
+        gam[4] = v_a
+        gam[5] = R_ * v_t
+        sweeps, n_iter, ok = _contact_solve(c, G, W_f_max, f_ratio, lam, gam)
+        F0 = lam[2] + k * lam[3]
+        F1 = lam[0] - k * lam[3] + lam[4]
+        F2 = lam[1] + R_ * lam[3] + R_ * lam[5]
+        u[0] = v_L + dt * (Minv[0, 0] * F0 + Minv[0, 1] * F1 + Minv[0, 2] * F2)
         u[1] = v_a + dt * (Minv[1, 0] * F0 + Minv[1, 1] * F1 + Minv[1, 2] * F2)
         u[2] = v_t + dt * (Minv[2, 0] * F0 + Minv[2, 1] * F1 + Minv[2, 2] * F2)
     else:
-        u[1] = v_a + G[0, 0] * F1 + G[0, 1] * F2 + dt * Minv[1, 0] * F0
-        u[2] = v_t + G[0, 1] * F1 + G[1, 1] * F2 + dt * Minv[2, 0] * F0
+        sweeps, n_iter, ok = _wearflat(c, G, W_f_max, f_ratio, lam, v_a, v_t)
+        u[0] = v_L + dt * (Minv[0, 1] * lam[0] + Minv[0, 2] * lam[1])
+        u[1] = v_a + G[0, 0] * lam[0] + G[0, 1] * lam[1]
+        u[2] = v_t + G[0, 1] * lam[0] + G[1, 1] * lam[1]
     q[0] = U_L_M + h * u[0]
     q[1] = U_b_M + h * u[1]
     q[2] = Phi_b_M + h * u[2]
@@ -208,16 +225,16 @@ def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
 
 
 @njit(cache=True, inline="always")
-def bha_step(dt, K, S, f):
+def bha_step(dt, c, Minv, G, q, u, lam, saved, gam, used, f):
     """One step of the BHA component: checks of the inputs f, the model's Moreau step,
     checks of the new state.  Returns (status, sweeps, prox iterations).
 
     STEP_BAD_INPUT: an input not finite, dt <= 0, W_f_max < 0 or f_ratio < 0 (nothing
     changed); STEP_NOT_CONVERGED: the contact solve; STEP_NON_FINITE: the new state.  The
-    state at the start of the step is kept in ``saved`` (rows q, u, lam) to undo it.
+    state at the start of the step is kept in ``saved`` (rows q, u, lam) to undo it.  The
+    arrays of K and S (module doc) come one by one: taken from a tuple inside a stepping
+    loop, each would cost a reference count per step (~10 ns each, as much as the step).
     """
-    c, Minv, G = K
-    q, u, lam, saved, gam, used = S
     W_L, T_L, W_c, T_c, W_f_max, f_ratio = f
     used[0] = W_L
     used[1] = T_L
@@ -249,12 +266,11 @@ def interface_omega(c, u):
 
 
 @njit(cache=True, inline="always")
-def bha_outputs(c, S, sweeps, n_iter, y):
+def bha_outputs(c, q, u, lam, sweeps, n_iter, y):
     """y = (V_L, Omega_L, V_b, Omega_b, U_b, Phi_b, U_L, Phi_L, W_f, T_f, ...) of the state:
     interface velocities (5.42 / 5.45a, 5.46) and positions (5.19 / 5.24), bit kinematics,
     W_f = -lambda_a, T_f = -lambda_t; then y[10] = n_iter (11 outputs, chapter 5) or
     y[10:14] = the stabilizer forces, y[14] = sweeps (15 outputs, lumped)."""
-    q, u, lam = S[0], S[1], S[2]
     ast = q.shape[0] == 3
     i_b = 1 if ast else 0
     alpha = c[ALPHA]
@@ -289,7 +305,8 @@ def bha_steps(m, dt, inp, K, S, y):
     sweeps, prox iterations) of the last step tried; a failed step is step done + 1 and
     the state is left as it ends (``saved`` holds its start).
     """
-    c, u = K[0], S[1]
+    c, Minv, G = K
+    q, u, lam, saved, gam, used = S
     W_L, T_L = inp[0], inp[1]
     status, sweeps, n_iter = STEP_OK, 0, 0
     done = 0
@@ -297,9 +314,10 @@ def bha_steps(m, dt, inp, K, S, y):
         if c[WAVE] != 0.0:
             W_L = c[Z_A] * (inp[6] - u[0])
             T_L = c[Z_T] * (inp[7] - interface_omega(c, u))
-        status, sweeps, n_iter = bha_step(dt, K, S, (W_L, T_L, inp[2], inp[3], inp[4], inp[5]))
+        status, sweeps, n_iter = bha_step(dt, c, Minv, G, q, u, lam, saved, gam, used,
+                                          (W_L, T_L, inp[2], inp[3], inp[4], inp[5]))
         if status != STEP_OK:
             break
         done += 1
-    bha_outputs(c, S, sweeps, n_iter, y)
+    bha_outputs(c, q, u, lam, sweeps, n_iter, y)
     return done, status, sweeps, n_iter

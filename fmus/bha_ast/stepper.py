@@ -136,7 +136,8 @@ class BHAStepper:
         self._fail("invalid input " + ", ".join(bad))
 
     def _write_outputs(self):
-        moreau.bha_outputs(self.constants, self._state, self.sweeps, self.n_iter, self.y)
+        moreau.bha_outputs(self.constants, self.q, self.u, self.lam, self.sweeps, self.n_iter,
+                           self.y)
 
     def _restore(self):
         """Undo the failed step (the state at its start, :func:`moreau.bha_step`)."""

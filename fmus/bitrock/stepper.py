@@ -35,8 +35,7 @@ from .formation import Formation, formation_law
 from .laws import bit_constants
 from .params import BitRockParams
 from .profile import profile_for
-from .transport import (CutSurface, SubstepBoundError, depth_of_cut_per_blade,
-                        too_fast_message, transport_step)
+from .transport import CutSurface, SubstepBoundError, too_fast_message, transport_step
 from ..common.validation import check_choice
 
 
@@ -84,15 +83,16 @@ choices: 1.0 for the transport model (else the delay), 1.0 for BACKWARD_MODES "n
 
 
 @njit(cache=True, inline="always")
-def delay_law(U_b, d, lag, law):
+def delay_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab):
     """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b, total depth of cut d and lag
     behind the cut front: :func:`~drillcosim.fmus.bitrock.formation.formation_law` (4.8-4.20)
     with :func:`contact_rules` (bounce; with "no_cut" nothing cut behind the cut front).
-    ``law`` = (c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab): the constants c (layout
-    above), the :class:`~drillcosim.fmus.bitrock.formation.FormationArrays` and the
-    :class:`~drillcosim.fmus.bitrock.profile.ProfileTable`.  Inlined into its callers (see
+    The law's arrays (c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab) are
+    :attr:`BitRockStepper.law`: the constants c (layout above), the
+    :class:`~drillcosim.fmus.bitrock.formation.FormationArrays` and the
+    :class:`~drillcosim.fmus.bitrock.profile.ProfileTable`, one by one (see
+    :func:`bitrock_step`).  Inlined into its callers (see
     :func:`~drillcosim.fmus.bitrock.formation.formation_law`)."""
-    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
     W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, c[B], c[A],
                                                         c[N], c[L_N], c[ZETA_STAR], c[XI],
                                                         u_tab, thz_tab, thx_tab)
@@ -116,19 +116,23 @@ def bit_report(W_c, T_c, W_f, T_f, a, d):
 
 
 @njit(cache=True, inline="always")
-def write_law(U_b, d, lag, law, y):
+def write_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y):
     """y[0:4] = (W_c, T_c, W_f_max, f_ratio), y[8:10] = (k*, Z_b): :func:`delay_law`."""
-    y[0], y[1], y[2], y[3], y[8], y[9] = delay_law(U_b, d, lag, law)
+    y[0], y[1], y[2], y[3], y[8], y[9] = delay_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab,
+                                                   thz_tab, thx_tab)
 
 
 @njit(cache=True, inline="always")
-def bitrock_step(dt, t_M, kin, st, law, y):
+def bitrock_step(dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx, out, c, L, eps, sigma,
+                 mu, u_tab, thz_tab, thx_tab, y):
     """One step of the component (module doc, steps 1-2) with the bit kinematics
     kin = (U_b, Phi_b, V_b, Omega_b) at the start of the step, held over it.
 
-    st = (upsilon, ring_t, ring_phi, ring_u, idx, delay_out): the cut surface (5.44) or the
-    delay history (:func:`drillcosim.fmus.bitrock.delay.delay_step`, sampled at the step's
-    midpoint t_M); law as :func:`delay_law`.  Writes y = (W_c, T_c, W_f_max, f_ratio, d, -, -,
+    (upsilon, ring_t, ring_phi, ring_u, idx, out) = :attr:`BitRockStepper.state`: the cut
+    surface (5.44) or the delay history (:func:`drillcosim.fmus.bitrock.delay.delay_step`,
+    sampled at the step's midpoint t_M); the law's arrays as :func:`delay_law`.  Eighteen
+    arguments, not two tuples: taken from a tuple inside a stepping loop each array costs
+    a reference count per step, together a third of the step.  Writes y = (W_c, T_c, W_f_max, f_ratio, d, -, -,
     -, k*, Z_b, bounce steps, t_n, lag) but for W_b, T_b, MSE (:func:`bitrock_steps`).
 
     Returns BR_OK; BR_BAD_KINEMATICS (refused, nothing changed: V_b, Omega_b not finite or
@@ -137,22 +141,20 @@ def bitrock_step(dt, t_M, kin, st, law, y):
     MAX_SUBSTEPS sub-steps), BR_BACKWARD (the step ended behind the cut front with
     "stop": the caller refuses it).
     """
-    c = law[0]
     U_b, Phi_b, V_b, Omega_b = kin
     n = c[N]
     lag = y[12]
     if c[TRANSPORT] != 0.0:
-        m = transport_step(st[0], V_b, Omega_b, dt, n)
+        m = transport_step(upsilon, V_b, Omega_b, dt, n)
         if m == -1:
             return BR_BAD_KINEMATICS
         if m == -2:
             return BR_TOO_FAST
-        d_n = depth_of_cut_per_blade(st[0])
+        d_n = upsilon[upsilon.shape[0] - 1]     # (5.15)
     else:
-        out = st[5]
         U_b = U_b + 0.5 * dt * V_b
-        status = delay_step(t_M, Phi_b + 0.5 * dt * Omega_b, U_b, c[BLADE], st[1], st[2],
-                            st[3], st[4], out)
+        status = delay_step(t_M, Phi_b + 0.5 * dt * Omega_b, U_b, c[BLADE], ring_t, ring_phi,
+                            ring_u, idx, out)
         if status == 1:
             return BR_HISTORY_SHORT
         if status == 2:
@@ -164,7 +166,7 @@ def bitrock_step(dt, t_M, kin, st, law, y):
     d = n * d_n
     y[4] = d
     y[10] += in_bounce(d)
-    write_law(U_b, d, lag, law, y)
+    write_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y)
     if c[NO_CUT] == 0.0 and behind_cut_front(lag):
         return BR_BACKWARD
     return BR_OK
@@ -182,15 +184,18 @@ def bitrock_steps(m, dt, t_k, inp, st, law, y):
     """
     V_b, Omega_b, U_0, Phi_0 = inp[0], inp[1], inp[2], inp[3]
     t_base, k = t_k
+    upsilon, ring_t, ring_phi, ring_u, idx, out = st
+    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
     for j in range(m):
         status = bitrock_step(dt, t_base + (k + j + 0.5) * dt,
                               (U_0 + j * dt * V_b, Phi_0 + j * dt * Omega_b, V_b, Omega_b),
-                              st, law, y)
+                              upsilon, ring_t, ring_phi, ring_u, idx, out, c, L, eps, sigma,
+                              mu, u_tab, thz_tab, thx_tab, y)
         if status == BR_BACKWARD:
             return j + 1, status
         if status != BR_OK:
             return j, status
-    y[5], y[6], y[7] = bit_report(y[0], y[1], inp[4], inp[5], law[0][A], y[4])
+    y[5], y[6], y[7] = bit_report(y[0], y[1], inp[4], inp[5], c[A], y[4])
     return m, BR_OK
 
 
@@ -244,7 +249,7 @@ class BitRockStepper:
         self._inputs = np.zeros(6)
         self.y[4] = c.n * d_n0
         self.y[11] = 2.0 * math.pi / (bit.n * Omega_0)
-        write_law(U_0, self.d, 0.0, self.law, self.y)
+        write_law(U_0, self.d, 0.0, *self.law, self.y)
         self.y[5], self.y[6], self.y[7] = self.report(0.0, 0.0)
 
     @property

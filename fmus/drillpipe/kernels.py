@@ -160,16 +160,14 @@ C_A, C_T, DT, K_A, K_T, Z_A, Z_T = range(7)
 
 
 @numba.njit(cache=True, inline="always")
-def pipe_step(inv, u, c):
+def pipe_step(alpha_a, beta_a, alpha_t, beta_t, u, c):
     """Advance the pipe from t^n to t^{n+1}: steps 9, 1, 8, 2 of Algorithm 5.1.
 
-    inv = (alpha_a, beta_a, alpha_t, beta_t), u = (V_L, Omega_L, H_0, Omega_0) at t^{n+1},
-    c the constants (layout above).  Upwind (5.35) of the four families, then on the new
+    u = (V_L, Omega_L, H_0, Omega_0) at t^{n+1}, c the constants (layout above).  Upwind (5.35) of the four families, then on the new
     level the top conditions (5.32a/b) with H_0, Omega_0 and the bottom conditions
     (5.33a/b) with the interface velocities V_L, Omega_L, then W_L, T_L by (5.43a/b).
     Arrays are updated in place; returns (W_L, T_L, T_0, V_0) at t^{n+1}.
     """
-    alpha_a, beta_a, alpha_t, beta_t = inv
     Z_a, Z_t = c[Z_A], c[Z_T]
     upwind_family(alpha_a, beta_a, c[C_A], c[DT], c[K_A])
     upwind_family(alpha_t, beta_t, c[C_T], c[DT], c[K_T])
@@ -183,17 +181,18 @@ def pipe_step(inv, u, c):
 
 
 @numba.njit(cache=True, inline="always")
-def pipe_update(inv, u, c, y):
+def pipe_update(alpha_a, beta_a, alpha_t, beta_t, u, c, y):
     """One step of the pipe component: :func:`pipe_step`, then y = (W_L, T_L, T_0, V_0,
     alpha_a(L), alpha_t(L)), the outputs of the new level and the incoming invariants at
-    x = L (5.26a, 5.27a).  Returns False if an output is not finite."""
-    W_L, T_L, T_0, V_0 = pipe_step(inv, u, c)
+    x = L (5.26a, 5.27a).  Returns False if an output is not finite.  The invariants come
+    one by one (see :func:`drillcosim.fmus.bha_ast.moreau.bha_step`)."""
+    W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, u, c)
     y[0] = W_L
     y[1] = T_L
     y[2] = T_0
     y[3] = V_0
-    y[4] = inv[0][inv[0].shape[0] - 1]
-    y[5] = inv[2][inv[2].shape[0] - 1]
+    y[4] = alpha_a[alpha_a.shape[0] - 1]
+    y[5] = alpha_t[alpha_t.shape[0] - 1]
     return (math.isfinite(W_L) and math.isfinite(T_L) and math.isfinite(T_0)
             and math.isfinite(V_0))
 
@@ -209,7 +208,8 @@ def write_outputs(inv, c, y):
 
 @numba.njit(cache=True)
 def pipe_steps(m, inv, u, c, y):
-    """m steps of :func:`pipe_update` with the inputs u = (V_L, Omega_L, H_0, Omega_0) held.
+    """m steps of :func:`pipe_update` with the inputs u = (V_L, Omega_L, H_0, Omega_0) held;
+    inv = (alpha_a, beta_a, alpha_t, beta_t).
 
     Returns the number of steps taken: -1 (nothing done) if an input is not finite, m on
     success, k < m if step k + 1 gave a non-finite W_L, T_L, T_0 or V_0 (it is taken; y
@@ -218,8 +218,9 @@ def pipe_steps(m, inv, u, c, y):
     if not (math.isfinite(u[0]) and math.isfinite(u[1]) and math.isfinite(u[2])
             and math.isfinite(u[3])):
         return -1
+    alpha_a, beta_a, alpha_t, beta_t = inv
     for k in range(m):
-        if not pipe_update(inv, u, c, y):
+        if not pipe_update(alpha_a, beta_a, alpha_t, beta_t, u, c, y):
             return k
     return m
 

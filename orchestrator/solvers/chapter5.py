@@ -96,10 +96,11 @@ def initial_model(system: SystemParams, dV_b: float = 1e-4) -> DistributedModel:
 
 
 @njit(cache=True, inline="always")
-def record_row(out, row, ys, sources):
-    """out[row, j] = output sources[j, 1] of the component sources[j, 0] (ys[index])."""
+def record_row(out, row, sources, py, by, hy):
+    """out[row, j] = output sources[j, 1] of the component sources[j, 0] (_ORDER)."""
     for j in range(sources.shape[0]):
-        out[row, j] = ys[sources[j, 0]][sources[j, 1]]
+        k, i = sources[j, 0], sources[j, 1]
+        out[row, j] = py[i] if k == 0 else (by[i] if k == 1 else hy[i])
 
 
 @njit(cache=True)
@@ -110,25 +111,28 @@ def drill_string_steps(n_steps, every, rig, pipe, bitrock, bha, out, sources):
     ``every`` steps.  Returns (failure code * 10 + the component's status, steps done,
     steps that ended with the bit turning backwards)."""
     dt, H_0, Omega_0 = rig
-    inv, pc, py = pipe
-    st, law, by = bitrock
-    K, S, hy = bha
-    ys = (py, by, hy)
-    record_row(out, 0, ys, sources)
+    (a_a, b_a, a_t, b_t), pc, py = pipe
+    (upsilon, ring_t, ring_phi, ring_u, idx, dout), law, by = bitrock
+    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
+    (hc, Minv, G), (q, u, lam, saved, gam, used), hy = bha
+    record_row(out, 0, sources, py, by, hy)
     backward = 0
     for k in range(n_steps):
-        if not pipe_update(inv, (hy[0], hy[1], H_0, Omega_0), pc, py):
+        if not pipe_update(a_a, b_a, a_t, b_t, (hy[0], hy[1], H_0, Omega_0), pc, py):
             return PIPE_FAILED * 10, k, backward
-        status = bitrock_step(dt, 0.0, (hy[4], hy[5], hy[2], hy[3]), st, law, by)
+        status = bitrock_step(dt, 0.0, (hy[4], hy[5], hy[2], hy[3]), upsilon, ring_t,
+                              ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
+                              thz_tab, thx_tab, by)
         if status != BR_OK:
             return BITROCK_FAILED * 10 + status, k, backward
-        status, sweeps, n_iter = bha_step(dt, K, S, (py[0], py[1], by[0], by[1], by[2], by[3]))
+        status, sweeps, n_iter = bha_step(dt, hc, Minv, G, q, u, lam, saved, gam, used,
+                                          (py[0], py[1], by[0], by[1], by[2], by[3]))
         if status != STEP_OK:
             return BHA_FAILED * 10 + status, k, backward
-        bha_outputs(K[0], S, sweeps, n_iter, hy)
+        bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
         backward += hy[3] < 0.0
         if (k + 1) % every == 0:
-            record_row(out, (k + 1) // every, ys, sources)
+            record_row(out, (k + 1) // every, sources, py, by, hy)
     return 0, n_steps, backward
 
 

@@ -142,11 +142,13 @@ def _integrate(acc, sums, s, rig, d_n, by, hy, before):
 
 
 @njit(cache=True, inline="always")
-def _record(rec, r, t, ys, sums):
+def _record(rec, r, t, py, by, hy, dout, sums):
     """Column r of rec: the time, the channels of _SOURCES, the running integrals."""
     rec[0, r] = t
     for i in range(_SOURCES.shape[0]):
-        rec[1 + i, r] = ys[_SOURCES[i, 0]][_SOURCES[i, 1]]
+        k, j = _SOURCES[i, 0], _SOURCES[i, 1]
+        rec[1 + i, r] = (py[j] if k == _PIPE else by[j] if k == _BITROCK else
+                         hy[j] if k == _BHA else dout[j])
     for j in range(_N_SUMS):
         rec[1 + _SOURCES.shape[0] + j, r] = sums[j]
 
@@ -174,24 +176,27 @@ def lumped_string_steps(n_steps, stride, rig, pipe, bitrock, bha, rec, acc):
     (status, steps done)."""
     dt, H_0, Omega_0 = rig[0], rig[1], rig[2]
     pc, py = pipe
-    st, law, by = bitrock
-    K, S, hy = bha
-    ys = (py, by, hy, st[5])
+    (upsilon, ring_t, ring_phi, ring_u, idx, dout), law, by = bitrock
+    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
+    (hc, Minv, G), (q, u, lam, saved, gam, used), hy = bha
     sums = np.zeros(_N_SUMS)
     for s in range(n_steps):
         before = (hy[2], hy[3])
-        status = bitrock_step(dt, (s + 0.5) * dt, (hy[4], hy[5], hy[2], hy[3]), st, law, by)
+        status = bitrock_step(dt, (s + 0.5) * dt, (hy[4], hy[5], hy[2], hy[3]), upsilon,
+                              ring_t, ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
+                              thz_tab, thx_tab, by)
         stop = _bitrock_stop(status, by[4])
         if stop != OK:
             return stop, s
         lumped_pipe_step(pc, 0.0 if s == 0 else dt, dt, (hy[0], hy[1], H_0, Omega_0), py)
-        status, sweeps, n_iter = bha_step(dt, K, S, (py[0], py[1], by[0], by[1], by[2], by[3]))
+        status, sweeps, n_iter = bha_step(dt, hc, Minv, G, q, u, lam, saved, gam, used,
+                                          (py[0], py[1], by[0], by[1], by[2], by[3]))
         if status != STEP_OK:
             return (PROX_FAILED if status == STEP_NOT_CONVERGED else NON_FINITE), s
-        bha_outputs(K[0], S, sweeps, n_iter, hy)
-        _integrate(acc, sums, s, rig, st[5][1], by, hy, before)
+        bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
+        _integrate(acc, sums, s, rig, dout[1], by, hy, before)
         if (s + 1) % stride == 0:
-            _record(rec, (s + 1) // stride, (s + 1) * dt, ys, sums)
+            _record(rec, (s + 1) // stride, (s + 1) * dt, py, by, hy, dout, sums)
     return OK, n_steps
 
 

@@ -123,12 +123,12 @@ def test_delay_law_cuts_nothing_behind_the_cut_front_with_no_cut():
     br = chapter4("AST").bitrock
     stop, no_cut = (BitRockStepper(br, 0.01, 6.0, backward=b).law for b in ("stop", "no_cut"))
     lag = 2.0 * LAG_TOL
-    cut = delay_law(0.01, 1e-3, lag, stop)
-    free = delay_law(0.01, 1e-3, lag, no_cut)
+    cut = delay_law(0.01, 1e-3, lag, *stop)
+    free = delay_law(0.01, 1e-3, lag, *no_cut)
     assert cut[0] > 0.0 and cut[1] > 0.0
     assert free[:2] == (0.0, 0.0) and free[2:] == cut[2:]      # wear-flat law unchanged
-    assert delay_law(0.01, 1e-3, 0.5 * LAG_TOL, no_cut) == cut
-    assert delay_law.py_func(0.01, 1e-3, lag, no_cut) == free
+    assert delay_law(0.01, 1e-3, 0.5 * LAG_TOL, *no_cut) == cut
+    assert delay_law.py_func(0.01, 1e-3, lag, *no_cut) == free
     assert behind_cut_front(lag) and not behind_cut_front(LAG_TOL)
 
 

@@ -83,7 +83,7 @@ def _steps(p, dt, f, q0, u0, **kw):
     """One moreau.bha_step from (q0, u0): (status, q, u, lam)."""
     K, S, _ = _kernel_args(p, dt, **kw)
     S[0][:], S[1][:] = q0, u0
-    status = moreau.bha_step(dt, K, S, f)[0]
+    status = moreau.bha_step(dt, *K, *S, f)[0]
     return status, S[0], S[1], S[2]
 
 
