@@ -122,7 +122,7 @@ def _contact_solve(c, G, W_f_max, f_ratio, lam, gam):
 
 
 @njit(cache=True, inline="always")
-def bm_step(dt, c, Minv, G, f, q, u, lam, gam):
+def bm_step(lumped, dt, c, Minv, G, f, q, u, lam, gam):
     """One Moreau midpoint step of the BM model, eqs. (5.36)-(5.38) with (5.18) / (2.2)-(2.3).
 
     H = [W_L + W_A - W_c, T_L - T_c - D_phi Omega_b]; the wear-flat acts on [V_b, Omega_b],
@@ -131,7 +131,6 @@ def bm_step(dt, c, Minv, G, f, q, u, lam, gam):
     Returns (sweeps, prox iterations, converged).
     """
     W_L, T_L, W_c, T_c, W_f_max, f_ratio = f
-    lumped = c[STAB] != 0.0
     h = 0.5 * dt
     U_b_M = q[0] + h * u[0]
     Phi_b_M = q[1] + h * u[1]
@@ -178,7 +177,7 @@ def ast_forces(c, f, s, V_L, V_b, Omega_b):
 
 
 @njit(cache=True, inline="always")
-def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
+def ast_step(lumped, dt, c, Minv, G, f, q, u, lam, gam):
     """One Moreau midpoint step of the AST model, eqs. (5.36)-(5.39) with (5.22) / (2.4)-(2.5).
 
     H from :func:`ast_forces` (5.22b / 2.5 / 4.38b).  The
@@ -197,7 +196,7 @@ def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
     v_L = u[0] + dt * (Minv[0, 0] * H0 + Minv[0, 1] * H1 + Minv[0, 2] * H2)
     v_a = u[1] + dt * (Minv[1, 0] * H0 + Minv[1, 1] * H1 + Minv[1, 2] * H2)
     v_t = u[2] + dt * (Minv[2, 0] * H0 + Minv[2, 1] * H1 + Minv[2, 2] * H2)
-    if c[STAB] != 0.0:
+    if lumped:
         R_ = c[R]
         k = R_ / c[ALPHA]
         gam[0] = v_a
@@ -225,7 +224,7 @@ def ast_step(dt, c, Minv, G, f, q, u, lam, gam):
 
 
 @njit(cache=True, inline="always")
-def bha_step(dt, c, Minv, G, q, u, lam, saved, gam, used, f):
+def bha_step(lumped, dt, c, Minv, G, q, u, lam, saved, gam, used, f):
     """One step of the BHA component: checks of the inputs f, the model's Moreau step,
     checks of the new state.  Returns (status, sweeps, prox iterations).
 
@@ -234,6 +233,8 @@ def bha_step(dt, c, Minv, G, q, u, lam, saved, gam, used, f):
     state at the start of the step is kept in ``saved`` (rows q, u, lam) to undo it.  The
     arrays of K and S (module doc) come one by one: taken from a tuple inside a stepping
     loop, each would cost a reference count per step (~10 ns each, as much as the step).
+    ``lumped`` (c[STAB]) is a constant at each call, so that the other family's code is
+    pruned from the caller's loop.
     """
     W_L, T_L, W_c, T_c, W_f_max, f_ratio = f
     used[0] = W_L
@@ -249,9 +250,9 @@ def bha_step(dt, c, Minv, G, q, u, lam, saved, gam, used, f):
     for i in range(lam.shape[0]):
         saved[2, i] = lam[i]
     if nq == 3:
-        sweeps, n_iter, ok = ast_step(dt, c, Minv, G, f, q, u, lam, gam)
+        sweeps, n_iter, ok = ast_step(lumped, dt, c, Minv, G, f, q, u, lam, gam)
     else:
-        sweeps, n_iter, ok = bm_step(dt, c, Minv, G, f, q, u, lam, gam)
+        sweeps, n_iter, ok = bm_step(lumped, dt, c, Minv, G, f, q, u, lam, gam)
     if not ok:
         return STEP_NOT_CONVERGED, sweeps, n_iter
     if not math.isfinite(q[0] + q[1] + q[nq - 1] + u[0] + u[1] + u[nq - 1]):
@@ -314,8 +315,13 @@ def bha_steps(m, dt, inp, K, S, y):
         if c[WAVE] != 0.0:
             W_L = c[Z_A] * (inp[6] - u[0])
             T_L = c[Z_T] * (inp[7] - interface_omega(c, u))
-        status, sweeps, n_iter = bha_step(dt, c, Minv, G, q, u, lam, saved, gam, used,
-                                          (W_L, T_L, inp[2], inp[3], inp[4], inp[5]))
+        f = (W_L, T_L, inp[2], inp[3], inp[4], inp[5])
+        if c[STAB] != 0.0:
+            status, sweeps, n_iter = bha_step(True, dt, c, Minv, G, q, u, lam, saved, gam,
+                                              used, f)
+        else:
+            status, sweeps, n_iter = bha_step(False, dt, c, Minv, G, q, u, lam, saved, gam,
+                                              used, f)
         if status != STEP_OK:
             break
         done += 1

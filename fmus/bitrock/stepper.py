@@ -123,16 +123,18 @@ def write_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y):
 
 
 @njit(cache=True, inline="always")
-def bitrock_step(dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx, out, c, L, eps, sigma,
-                 mu, u_tab, thz_tab, thx_tab, y):
+def bitrock_step(transport, dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx, out, c, L,
+                 eps, sigma, mu, u_tab, thz_tab, thx_tab, y):
     """One step of the component (module doc, steps 1-2) with the bit kinematics
     kin = (U_b, Phi_b, V_b, Omega_b) at the start of the step, held over it.
 
     (upsilon, ring_t, ring_phi, ring_u, idx, out) = :attr:`BitRockStepper.state`: the cut
     surface (5.44) or the delay history (:func:`drillcosim.fmus.bitrock.delay.delay_step`,
-    sampled at the step's midpoint t_M); the law's arrays as :func:`delay_law`.  Eighteen
+    sampled at the step's midpoint t_M); the law's arrays as :func:`delay_law`.  Nineteen
     arguments, not two tuples: taken from a tuple inside a stepping loop each array costs
-    a reference count per step, together a third of the step.  Writes y = (W_c, T_c, W_f_max, f_ratio, d, -, -,
+    a reference count per step, together a third of the step.  ``transport`` (the model,
+    c[TRANSPORT]) is a constant at each call, so that the other model's code is pruned
+    from the caller's loop (present, though never run, it cost ~40% of the step).  Writes y = (W_c, T_c, W_f_max, f_ratio, d, -, -,
     -, k*, Z_b, bounce steps, t_n, lag) but for W_b, T_b, MSE (:func:`bitrock_steps`).
 
     Returns BR_OK; BR_BAD_KINEMATICS (refused, nothing changed: V_b, Omega_b not finite or
@@ -144,7 +146,7 @@ def bitrock_step(dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx, out, c, L
     U_b, Phi_b, V_b, Omega_b = kin
     n = c[N]
     lag = y[12]
-    if c[TRANSPORT] != 0.0:
+    if transport:
         m = transport_step(upsilon, V_b, Omega_b, dt, n)
         if m == -1:
             return BR_BAD_KINEMATICS
@@ -187,10 +189,14 @@ def bitrock_steps(m, dt, t_k, inp, st, law, y):
     upsilon, ring_t, ring_phi, ring_u, idx, out = st
     c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
     for j in range(m):
-        status = bitrock_step(dt, t_base + (k + j + 0.5) * dt,
-                              (U_0 + j * dt * V_b, Phi_0 + j * dt * Omega_b, V_b, Omega_b),
-                              upsilon, ring_t, ring_phi, ring_u, idx, out, c, L, eps, sigma,
-                              mu, u_tab, thz_tab, thx_tab, y)
+        kin = (U_0 + j * dt * V_b, Phi_0 + j * dt * Omega_b, V_b, Omega_b)
+        t_M = t_base + (k + j + 0.5) * dt
+        if c[TRANSPORT] != 0.0:
+            status = bitrock_step(True, dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx,
+                                  out, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y)
+        else:
+            status = bitrock_step(False, dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx,
+                                  out, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y)
         if status == BR_BACKWARD:
             return j + 1, status
         if status != BR_OK:

@@ -120,13 +120,13 @@ def drill_string_steps(n_steps, every, rig, pipe, bitrock, bha, out, sources):
     for k in range(n_steps):
         if not pipe_update(a_a, b_a, a_t, b_t, (hy[0], hy[1], H_0, Omega_0), pc, py):
             return PIPE_FAILED * 10, k, backward
-        status = bitrock_step(dt, 0.0, (hy[4], hy[5], hy[2], hy[3]), upsilon, ring_t,
+        status = bitrock_step(True, dt, 0.0, (hy[4], hy[5], hy[2], hy[3]), upsilon, ring_t,
                               ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
                               thz_tab, thx_tab, by)
         if status != BR_OK:
             return BITROCK_FAILED * 10 + status, k, backward
-        status, sweeps, n_iter = bha_step(dt, hc, Minv, G, q, u, lam, saved, gam, used,
-                                          (py[0], py[1], by[0], by[1], by[2], by[3]))
+        status, sweeps, n_iter = bha_step(False, dt, hc, Minv, G, q, u, lam, saved, gam,
+                                          used, (py[0], py[1], by[0], by[1], by[2], by[3]))
         if status != STEP_OK:
             return BHA_FAILED * 10 + status, k, backward
         bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)

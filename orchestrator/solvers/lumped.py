@@ -182,15 +182,15 @@ def lumped_string_steps(n_steps, stride, rig, pipe, bitrock, bha, rec, acc):
     sums = np.zeros(_N_SUMS)
     for s in range(n_steps):
         before = (hy[2], hy[3])
-        status = bitrock_step(dt, (s + 0.5) * dt, (hy[4], hy[5], hy[2], hy[3]), upsilon,
+        status = bitrock_step(False, dt, (s + 0.5) * dt, (hy[4], hy[5], hy[2], hy[3]), upsilon,
                               ring_t, ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
                               thz_tab, thx_tab, by)
         stop = _bitrock_stop(status, by[4])
         if stop != OK:
             return stop, s
         lumped_pipe_step(pc, 0.0 if s == 0 else dt, dt, (hy[0], hy[1], H_0, Omega_0), py)
-        status, sweeps, n_iter = bha_step(dt, hc, Minv, G, q, u, lam, saved, gam, used,
-                                          (py[0], py[1], by[0], by[1], by[2], by[3]))
+        status, sweeps, n_iter = bha_step(True, dt, hc, Minv, G, q, u, lam, saved, gam,
+                                          used, (py[0], py[1], by[0], by[1], by[2], by[3]))
         if status != STEP_OK:
             return (PROX_FAILED if status == STEP_NOT_CONVERGED else NON_FINITE), s
         bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)

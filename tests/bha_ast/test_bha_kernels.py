@@ -25,7 +25,7 @@ def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, 
     G[:2, :2] = dt * Minv[1:, 1:]
     lam6 = np.zeros(6)
     lam6[:2] = lam
-    _, n_iter, ok = fn(dt, c, Minv, G, (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam6,
+    _, n_iter, ok = fn(False, dt, c, Minv, G, (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam6,
                        np.empty(6))
     lam[:] = lam6[:2]
     return n_iter, ok
@@ -41,7 +41,7 @@ def bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio, tol, max
     lam4 = np.zeros(4)
     lam4[:2] = lam
     Minv = np.diag([1.0 / M, 1.0 / I, 0.0])
-    _, n_iter, ok = fn(dt, c, Minv, moreau.bm_delassus(dt, M, I, 0.0),
+    _, n_iter, ok = fn(False, dt, c, Minv, moreau.bm_delassus(dt, M, I, 0.0),
                        (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam4, np.empty(4))
     lam[:] = lam4[:2]
     return n_iter, ok

@@ -219,7 +219,7 @@ def _bm_textbook():
 def _step(dt, args, P, u, lam):
     """The BM Moreau step with only P pushing the bit (no damping, weight or cutting)."""
     c, Minv, G = args
-    sweeps, _, ok = moreau.bm_step(dt, c, Minv, G, (P, 0.0, 0.0, 0.0, W_F_MAX, F_RATIO),
+    sweeps, _, ok = moreau.bm_step(True, dt, c, Minv, G, (P, 0.0, 0.0, 0.0, W_F_MAX, F_RATIO),
                                    np.zeros(2), u, lam, np.empty(4))
     return sweeps, ok
 

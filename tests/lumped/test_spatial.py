@@ -83,7 +83,7 @@ def _steps(p, dt, f, q0, u0, **kw):
     """One moreau.bha_step from (q0, u0): (status, q, u, lam)."""
     K, S, _ = _kernel_args(p, dt, **kw)
     S[0][:], S[1][:] = q0, u0
-    status = moreau.bha_step(dt, *K, *S, f)[0]
+    status = moreau.bha_step(K[0][moreau.STAB] != 0.0, dt, *K, *S, f)[0]
     return status, S[0], S[1], S[2]
 
 
@@ -159,7 +159,7 @@ def test_kernel_parity_with_py_func():
                                               U_b=q0[1], Phi_b=q0[2], V_L=u0[0], V_b=u0[1],
                                               Omega_b=u0[2])
             q, u, lam = S[:3]
-            r = f(dt, c, Minv, G, (1e5, 5e3, 5e4, 2e3, 93e3, 0.05), q, u, lam, S[4])
+            r = f(True, dt, c, Minv, G, (1e5, 5e3, 5e4, 2e3, 93e3, 0.05), q, u, lam, S[4])
             outs.append((r, q, u, lam))
         assert outs[0][0] == outs[1][0]
         for a, b in zip(outs[0][1:], outs[1][1:]):
