@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 from .params import BHAParams
-from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
+from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS, BHAComponent
 from .stabilizer_params import StabilizerParams
-from .stepper import BHAStepError, BHAStepper
+from .stepper import BHAStepper
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 
@@ -25,9 +25,9 @@ _BHA = BHAParams()
 _W_BS = StabilizerParams().B_F * _BHA.M_b * _BHA.g
 
 
-class LumpedBHAComponent:
-    """Stepper adapter over :class:`drillcosim.fmus.bha_ast.stepper.BHAStepper` with the
-    stabilizer friction and the weights of the lumped models."""
+class LumpedBHAComponent(BHAComponent):
+    """:class:`~drillcosim.fmus.bha_ast.slave.BHAComponent` with the stabilizer friction and
+    the weights of the lumped models (the same step)."""
 
     inputs = tuple(v.name for v in CONTRACT_INPUTS)
     outputs = tuple(v.name for v in CONTRACT_OUTPUTS) + (
@@ -48,16 +48,6 @@ class LumpedBHAComponent:
             weights=(0.0, params["W_bs"] if ast else 0.0), stabilizer=st)
         self.y = self.bha.y   # the stepper's output vector is the component's
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
-
-    def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
-        if not m:
-            return False, message
-        try:
-            self.bha.advance(self.dt, u, m)
-        except BHAStepError as err:
-            return False, str(err)
-        return True, ""
 
 
 def _lambda_T(name: str, where: str, unit: str) -> Var:

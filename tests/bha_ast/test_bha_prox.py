@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from drillcosim.fmus.bha_ast import kernels, moreau
+from drillcosim.fmus.bha_ast import kernels
 from drillcosim.fmus.bha_ast.params import BHAParams
+from test_bha_kernels import bm_step   # the packed step called with scalars
 
 EPS = np.finfo(float).eps
 TOL = 1e-12  # prox tolerance used throughout (BHAParams default)
@@ -16,39 +17,6 @@ F_RATIO = 0.0337    # mu a xi / 2 for mu = 0.6, a_z = 0.2056
 DT = 1e-3
 
 
-
-def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, W_c, T_c,
-             W_f_max, f_ratio, tol, max_iter, q, u, lam, fn=moreau.ast_step):
-    """moreau.ast_step with its constants packed from scalars, no stabilizer; lam holds
-    the two wear-flat multipliers.  Returns (iterations, converged)."""
-    c = np.zeros(moreau.N_CONSTANTS)
-    c[[moreau.ALPHA, moreau.K_B, moreau.D_B, moreau.D_PHI_A, moreau.D_PHI_B, moreau.W_A,
-       moreau.W_B, moreau.TOL, moreau.MAX_ITER, moreau.SWEEPS]] = (
-        alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol, max_iter, 1)
-    G = np.zeros((6, 6))
-    G[:2, :2] = dt * Minv[1:, 1:]
-    lam6 = np.zeros(6)
-    lam6[:2] = lam
-    _, n_iter, ok = fn(False, dt, c, Minv, G, (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam6,
-                       np.empty(6))
-    lam[:] = lam6[:2]
-    return n_iter, ok
-
-
-def bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio, tol, max_iter, q, u,
-            lam, fn=moreau.bm_step):
-    """moreau.bm_step with its constants packed from scalars, as :func:`ast_step` (chapter 5's
-    rounding)."""
-    c = np.zeros(moreau.N_CONSTANTS)
-    c[[moreau.M, moreau.I, moreau.D_PHI, moreau.W_A, moreau.TOL, moreau.MAX_ITER,
-       moreau.SWEEPS]] = M, I, D_phi, W_g, tol, max_iter, 1
-    lam4 = np.zeros(4)
-    lam4[:2] = lam
-    Minv = np.diag([1.0 / M, 1.0 / I, 0.0])
-    _, n_iter, ok = fn(False, dt, c, Minv, moreau.bm_delassus(dt, M, I, 0.0),
-                       (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam4, np.empty(4))
-    lam[:] = lam4[:2]
-    return n_iter, ok
 
 def bm(q, u, W_L, T_L, W_c=0.0, T_c=0.0, W_f_max=W_F_MAX, f_ratio=F_RATIO, max_iter=200, lam=None):
     """One BM step from (q, u); returns (q^E, u^E, lambda, iterations, converged)."""
