@@ -31,7 +31,8 @@ import numpy as np
 from numba import njit
 
 from drillcosim.fmus.bha_ast.moreau import (STEP_BAD_INPUT, STEP_NOT_CONVERGED, STEP_OK,
-                                           bha_outputs, bha_step)
+                                           bha_outputs, bha_step,
+                                           interface_omega)
 from drillcosim.fmus.bha_ast.slave import BHAComponent
 from drillcosim.fmus.bha_ast.stepper import BHAStepper
 from drillcosim.fmus.bitrock.slave import BitRockComponent
@@ -117,11 +118,17 @@ def drill_string_steps(n_steps, every, rig, pipe, bitrock, bha, out, sources):
     (hc, Minv, G), (q, u, lam, saved, gam, used), hy = bha
     record_row(out, 0, sources, py, by, hy)
     backward = 0
+    i_b = q.shape[0] - 2
+    sweeps, n_iter = 0, 0
     for k in range(n_steps):
-        if not pipe_update(a_a, b_a, a_t, b_t, (hy[0], hy[1], H_0, Omega_0), pc, py):
+        # the BHA's outputs the others take, read from its state (bha_outputs writes all of
+        # them where a row is recorded: a division less per step)
+        V_b, Omega_b = u[i_b], u[i_b + 1]
+        if not pipe_update(a_a, b_a, a_t, b_t, (u[0], interface_omega(hc, u), H_0, Omega_0),
+                           pc, py):
             return PIPE_FAILED * 10, k, backward
-        status = bitrock_step(True, dt, 0.0, (hy[4], hy[5], hy[2], hy[3]), upsilon, ring_t,
-                              ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
+        status = bitrock_step(True, dt, 0.0, (q[i_b], q[i_b + 1], V_b, Omega_b), upsilon,
+                              ring_t, ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
                               thz_tab, thx_tab, by)
         if status != BR_OK:
             return BITROCK_FAILED * 10 + status, k, backward
@@ -129,10 +136,11 @@ def drill_string_steps(n_steps, every, rig, pipe, bitrock, bha, out, sources):
                                           used, (py[0], py[1], by[0], by[1], by[2], by[3]))
         if status != STEP_OK:
             return BHA_FAILED * 10 + status, k, backward
-        bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
-        backward += hy[3] < 0.0
+        backward += u[i_b + 1] < 0.0
         if (k + 1) % every == 0:
+            bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
             record_row(out, (k + 1) // every, sources, py, by, hy)
+    bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
     return 0, n_steps, backward
 
 
