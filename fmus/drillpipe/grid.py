@@ -89,11 +89,20 @@ def courant(L: float, c: float, dt: float, N: int, family: str) -> float:
     return C
 
 
+MAX_CELLS = 10**6
+"""Most cells per family (chosen: 8 MB per invariant and ~1 ms per step, 5000 times the
+thesis's grid of N_a = 200; a finer grid is a parameter mistake, e.g. dt in us over km)."""
+
+
 def _cells(name: str, N, default: int) -> int:
     if N is None:
-        return default
-    if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 1:
+        N = default
+    elif isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 1:
         raise ParameterError(f"PipeGrid.{name} = {N!r} is not allowed; it must be an integer >= 1")
+    if N > MAX_CELLS:
+        raise ParameterError(f"PipeGrid.{name} = {N} cells (L / (c dt)) is outside the allowed "
+                             f"range [1, {MAX_CELLS}]: a longer pipe or a smaller dt than the "
+                             f"grid can hold (MAX_CELLS)")
     return int(N)
 
 

@@ -314,10 +314,40 @@ class LumpedResult:
     L_star: float
     t_star: float
     scales: dict = field(default_factory=dict)
+    backward: str = "stop"
 
     @property
     def ok(self) -> bool:
         return self.status == OK
+
+    @property
+    def bounce_steps(self) -> int:
+        """Steps in bit bounce: a run stops at the first (status BIT_BOUNCE)."""
+        return int(self.status == BIT_BOUNCE)
+
+    @property
+    def backward_steps(self) -> int:
+        """Steps ending with the bit turning backwards: with ``backward = "stop"`` the run
+        stops at the first (status BACKWARD); with "no_cut" the recorded samples with
+        Omega_b < 0 (every step when the record stride is 1)."""
+        if self.backward == "stop":
+            return int(self.status == BACKWARD)
+        return int(np.count_nonzero(self.record["Omega_b"] < 0.0))
+
+    @property
+    def valid(self) -> bool:
+        """Completed with no step in the regimes the laws 2.6 / 4.9 exclude."""
+        return self.ok and self.backward_steps == 0
+
+    @property
+    def verdict(self) -> str:
+        """One line: "valid", or why the run is not."""
+        if not self.ok:
+            return f"not valid: {_STATUS_TEXT[self.status]}"
+        if self.backward_steps:
+            return (f"not valid: {self.backward_steps} recorded steps turning backwards "
+                    f"(Omega_b < 0, excluded by the laws 2.6 / 4.9; cut-free behind the front)")
+        return "valid"
 
     def dimensionless(self) -> dict:
         """Dimensionless coordinates: tau = t/t*, and
@@ -409,4 +439,4 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
                    f"(the bit at the step's midpoint)")
     form = Formation.from_params(s.bitrock)
     return LumpedResult(s, dt, record, int(status), message, nom, acc, form.interfaces,
-                        U_b_start, groups["L_star"], groups["t_star"], groups)
+                        U_b_start, groups["L_star"], groups["t_star"], groups, backward)

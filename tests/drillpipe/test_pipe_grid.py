@@ -51,3 +51,16 @@ def test_time_step_longer_than_travel_time_is_rejected():
 def test_cell_count_must_be_a_positive_integer(N):
     with pytest.raises(ParameterError, match=r"PipeGrid\.N_a = "):
         pipe_grid(DrillPipeParams(), N_a=N)
+
+
+def test_grids_beyond_the_cell_bound_are_refused():
+    """dt = 1 us over 15 km of aluminium-soft pipe would need 7.5e7 cells per family."""
+    import pytest
+    from drillcosim.fmus.common.validation import ParameterError
+    from drillcosim.fmus.drillpipe.grid import MAX_CELLS, pipe_grid
+    from drillcosim.fmus.drillpipe.params import DrillPipeParams
+    p = DrillPipeParams(L=15000.0, dt=1e-6, E=1e9, G=1e9, rho=25000.0)
+    with pytest.raises(ParameterError, match=rf"PipeGrid.N_a = \d+ cells .* \[1, {MAX_CELLS}\]"):
+        pipe_grid(p)
+    with pytest.raises(ParameterError, match=r"PipeGrid.N_t = 2000000 cells"):
+        pipe_grid(DrillPipeParams(), N_a=200, N_t=2 * 10**6)

@@ -86,6 +86,8 @@ def test_excluded_motion_stops_with_a_recorded_status(mode, status, text):
     assert 20.0 < t_stop < 100.0
     assert r.record["t"][-1] == pytest.approx(t_stop, abs=2e-3)
     assert np.all(np.isfinite(r.record["V_b"]))
+    assert not r.valid and r.verdict == f"not valid: {r.message.split(': ', 1)[1].split(';')[0]}"
+    assert (r.bounce_steps, r.backward_steps > 0) == ((0, True) if mode == "stop" else (1, True))
 
 
 def test_dimensionless_coordinates():
@@ -98,3 +100,8 @@ def test_dimensionless_coordinates():
     assert z["tau"][-1] == pytest.approx(1.0 / r.t_star)
     assert r.L_star == pytest.approx(7.13e-4, rel=2e-3)    # Table 2.1, printed to 3 digits
     np.testing.assert_allclose(z["delta"], 6 * r.record["d_n"] / r.L_star)
+
+
+def test_a_completed_run_is_valid():
+    r = simulate(chapter2("BM"), 2.0)
+    assert r.ok and r.valid and r.verdict == "valid" and r.bounce_steps == r.backward_steps == 0
