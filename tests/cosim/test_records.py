@@ -47,11 +47,17 @@ def test_records_stream_in_chunks_and_read_back(toy_fmus, tmp_path):
 
 
 _LONG_RUN = """
-import resource, sys
+import dataclasses, re, sys
 from drillcosim.cosim.master import simulate
 from drillcosim.cosim.system import load_system
-r = simulate(load_system(sys.argv[1]), out_dir=sys.argv[2], chunk_rows=1024)
-print(r.status, r.rows, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+system = load_system(sys.argv[1])
+# a short run first: numba's one-off compilation (with a cold cache ~1.7 GB) is not the run's
+simulate(dataclasses.replace(system, stop_time=system.start_time + 10 * system.macro_step))
+with open("/proc/self/clear_refs", "w") as f:   # reset the peak RSS (VmHWM), Linux >= 4.0
+    f.write("5")
+r = simulate(system, out_dir=sys.argv[2], chunk_rows=1024)
+status = open("/proc/self/status").read()
+print(r.status, r.rows, re.search(r"VmHWM:\\s+(\\d+) kB", status).group(1))
 """
 
 

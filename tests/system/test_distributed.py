@@ -76,15 +76,16 @@ def test_failed_prox_stops_with_component_time_state_and_keeps_results():
 def test_bit_spinning_beyond_the_substep_bound_fails_the_run_instead_of_hanging():
     """A BHA with K_b = 1e12 N/m diverges (the bit reaches ~1e5 rad/s in 7 ms): the run
     stops with the component, the time and the Courant number instead of splitting each
-    cut-surface step into ever more sub-steps (it never ended).  In a fresh process, so
-    that a hang is caught by the timeout."""
+    cut-surface step into ever more sub-steps (it never ended).  BHAParams refuses such a
+    K_b, so the kernel constant is set directly, as a master bypassing the checks would.
+    In a fresh process, so that a hang is caught by the timeout."""
     code = (
-        "import dataclasses as dc\n"
+        "from drillcosim.fmus.bha_ast.moreau import K_B\n"
         "from drillcosim.presets import chapter5\n"
         "from drillcosim.solvers.chapter5 import initial_model, simulate\n"
-        "s = chapter5(model='AST')\n"
-        "s = dc.replace(s, bha=dc.replace(s.bha, K_b=1e12))\n"
-        "r = simulate(initial_model(s), 5.0)\n"
+        "m = initial_model(chapter5(model='AST'))\n"
+        "m.bha.constants[K_B] = 1e12\n"
+        "r = simulate(m, 5.0)\n"
         "print(r.status, len(r.time))\n"
         "print(r.message)\n")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
