@@ -6,12 +6,10 @@ Prints the simulated-time / wall-time ratio of
   (goal >= 30) and at 10 x the PDE step,
 and the per-step cost split of the co-simulation: time inside doStep (kernels, adapters,
 pythonfmu) against the FMI get/set calls and the master's own loop.
-Run: python3 bench/bench_chapter5.py   (about 30 s; FMUs are built into a temp folder);
-``--monolithic-only`` prints the first part only.
+Run: python3 bench/bench_chapter5.py   (about 30 s; FMUs are built into a temp folder)
 """
 from __future__ import annotations
 
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -44,8 +42,6 @@ def main() -> None:
     print("monolithic solver, L = 1000 m, dt = 1 ms (goal >= 1500):")
     for model in ("BM", "AST"):
         print(f"  {model}: simulated/wall = {monolithic_ratio(model):.0f}")
-    if "--monolithic-only" in sys.argv[1:]:
-        return
     with tempfile.TemporaryDirectory() as tmp:
         fmus = Path(tmp)
         build_all(fmus)

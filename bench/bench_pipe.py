@@ -30,11 +30,12 @@ N_BLADES = 6  # Table B.2
 
 
 @numba.njit
-def _pipe_loop(inv, n, u, c):
-    alpha_a, beta_a, alpha_t, beta_t = inv
+def _pipe_loop(alpha_a, beta_a, alpha_t, beta_t, n, V_L, Omega_L, H_0, Omega_0,
+               C_a, C_t, dt, k_a, k_t, Z_a, Z_t):
     W = 0.0
     for _ in range(n):
-        W += kernels.pipe_step(alpha_a, beta_a, alpha_t, beta_t, u, c)[0]
+        W += kernels.pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
+                               C_a, C_t, dt, k_a, k_t, Z_a, Z_t)[0]
     return W
 
 
@@ -70,10 +71,10 @@ def main():
     upsilon = np.empty(n_theta + 1)
     steady_profile(upsilon, steady_depth_of_cut(V_0, rig.Omega_0, N_BLADES))
 
-    t_pipe = best_ns(lambda n: _pipe_loop(arrays, n, inputs, consts), 200_000)
+    t_pipe = best_ns(lambda n: _pipe_loop(*arrays, n, *inputs, *consts), 200_000)
     t_cut = best_ns(lambda n: _transport_loop(upsilon, n, V_0, rig.Omega_0, g.dt, N_BLADES),
                     200_000)
-    t_pipe_py = best_ns(lambda n: [kernels.pipe_step(*arrays, inputs, consts)
+    t_pipe_py = best_ns(lambda n: [kernels.pipe_step(*arrays, *inputs, *consts)
                                    for _ in range(n)], 20_000)
     t_stepper = best_ns(lambda n: [s.step(*inputs) for _ in range(n)], 20_000)
 

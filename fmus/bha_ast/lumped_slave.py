@@ -1,6 +1,6 @@
 """FMU slave of the lumped BHA of chapters 2 and 4, BM (2.2-2.3) or AST (2.4-2.5), with the
 stabilizer/borehole spatial Coulomb friction (2.18-2.26) solved with the wear-flat laws
-in the same implicit step (:mod:`drillcosim.fmus.bha_ast.moreau`).
+in the same implicit step (:mod:`drillcosim.fmus.bha_ast.spatial`).
 
 Parameters: the BHA (as the chapter-5 BHA FMU), the stabilizer (Theta, Delta, mu_w, R,
 B_F, M_BHA; Theta = 0 switches the spatial friction off), W_bs (AST: the submerged
@@ -8,16 +8,18 @@ weight of the section below the tool; the upper one comes with the pipe's W_L), 
 internal step dt and the initial state.  Inputs and outputs as the chapter-5 BHA FMU,
 plus the stabilizer forces lambda_T_* and the block sweeps of the last contact solve.
 The pipe's W_L, T_L and the bit-rock law are held over the macro step (sub-stepped in
-whole internal steps dt); a failed step is undone.
+whole internal steps dt).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from .kernels import ast_omega_L, ast_phi_L
 from .params import BHAParams
-from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS, BHAComponent
+from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
+from .spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
+                                  lumped_matrices)
 from .stabilizer_params import StabilizerParams
-from .stepper import BHAStepper
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 
@@ -25,29 +27,78 @@ _BHA = BHAParams()
 _W_BS = StabilizerParams().B_F * _BHA.M_b * _BHA.g
 
 
-class LumpedBHAComponent(BHAComponent):
-    """:class:`~drillcosim.fmus.bha_ast.slave.BHAComponent` with the stabilizer friction and
-    the weights of the lumped models (the same step)."""
+class LumpedBHAComponent:
+    """Stepper adapter: the lumped BHA's state arrays and the spatial.py step kernels."""
 
     inputs = tuple(v.name for v in CONTRACT_INPUTS)
     outputs = tuple(v.name for v in CONTRACT_OUTPUTS) + (
         "lambda_T_a", "lambda_T_t", "lambda_T_ba", "lambda_T_bt", "sweeps")
 
     def __init__(self, params: dict):
-        p = build_params(BHAParams, params)
+        p = self.p = build_params(BHAParams, params)
         st = build_params(StabilizerParams, params)
         self.dt = params["dt"]
         self.substeps = Substeps("bha_ast", self.dt)
-        ast = p.model == "AST"
-        self.bha = BHAStepper(
-            p, U_b=params["U_b_init"], Phi_b=params["Phi_b_init"], V_b=params["V_b_init"],
-            Omega_b=params["Omega_init"], U_L=params["U_L_init"] if ast else None,
-            V_L=params["V_L_init"] if ast else None, W_f=params["W_f_init"],
-            T_f=params["T_f_init"],
-            lam_T=[params[f"lambda_T_{k}_init"] for k in ("a", "t", "ba", "bt")],
-            weights=(0.0, params["W_bs"] if ast else 0.0), stabilizer=st)
-        self.y = self.bha.y   # the stepper's output vector is the component's
+        self.ast = p.model == "AST"
+        self.W_bs = params["W_bs"]
+        self.Minv, self.Wc, self.G = lumped_matrices(p, st.R, self.dt)
+        self.rho_1, self.rho_2 = disc_radii(p.model, st, p.g)
+        lam_T = [params[f"lambda_T_{k}_init"] for k in ("a", "t", "ba", "bt")]
+        if self.ast:
+            self.q = np.array([params["U_L_init"], params["U_b_init"], params["Phi_b_init"]])
+            self.u = np.array([params["V_L_init"], params["V_b_init"], params["Omega_init"]])
+        else:
+            self.q = np.array([params["U_b_init"], params["Phi_b_init"]])
+            self.u = np.array([params["V_b_init"], params["Omega_init"]])
+            lam_T = lam_T[:2]
+        self.lam = np.array([-params["W_f_init"], -params["T_f_init"], *lam_T])
+        self.H = np.empty(self.q.shape[0])
+        self.gam = np.empty(self.lam.shape[0])
+        self.sweeps = 0
+        self.y = np.empty(len(self.outputs))
+        self._write_outputs()
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
+
+    def step(self, t, dt, u):
+        m, message = self.substeps.count(t, dt)
+        if not m:
+            return False, message
+        p = self.p
+        W_L, T_L, W_c, T_c, W_f_max, f_ratio = u.tolist()
+        for j in range(m):
+            if self.ast:
+                sweeps, ok = ast_lumped_step(
+                    self.dt, self.Minv, self.Wc, self.G, p.alpha, p.K_b, p.D_b, p.D_phi_a,
+                    p.D_phi_b, self.W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, self.rho_1,
+                    self.rho_2, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q, self.u,
+                    self.lam, self.H, self.gam)
+            else:
+                sweeps, ok = bm_lumped_step(
+                    self.dt, self.Minv, self.Wc, self.G, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
+                    f_ratio, self.rho_1, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q,
+                    self.u, self.lam, self.H, self.gam)
+            self.sweeps = int(sweeps)
+            where = f"bha_ast ({p.model}, lumped) at t = {t + j * self.dt!r} s"
+            if not ok:
+                return False, (f"{where}: contact solve (wear-flat and stabilizer laws) not "
+                               f"converged in {sweeps} sweeps with W_L = {W_L!r}, T_L = {T_L!r}, "
+                               f"W_c = {W_c!r}, T_c = {T_c!r}, W_f_max = {W_f_max!r}, "
+                               f"f_ratio = {f_ratio!r}")
+            if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.u))):
+                return False, f"{where}: non-finite state q = {self.q!r}, u = {self.u!r}"
+        self._write_outputs()
+        return True, ""
+
+    def _write_outputs(self):
+        q, u, lam, a = self.q, self.u, self.lam, self.p.alpha
+        if self.ast:
+            Phi_L, Omega_L = ast_phi_L(a, q[0], q[1], q[2]), ast_omega_L(a, u[0], u[1], u[2])
+            lam_b = (lam[4], lam[5])
+        else:
+            Phi_L, Omega_L = q[1], u[1]
+            lam_b = (0.0, 0.0)
+        self.y[:] = (u[0], Omega_L, u[-2], u[-1], q[-2], q[-1], q[0], Phi_L, -lam[0], -lam[1],
+                     lam[2], lam[3], *lam_b, self.sweeps)
 
 
 def _lambda_T(name: str, where: str, unit: str) -> Var:

@@ -74,7 +74,6 @@ class BHAComponent:
         self.bha = BHAStepper(p, V_b=V, V_L=V, Omega_b=params["Omega_init"],
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
                               W_f=params["W_f_init"], T_f=params["T_f_init"])
-        self.bha.set_coupling(self.wave, self.Z_a, self.Z_t)
         self.y = self.bha.y   # the stepper's output vector is the component's
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
 
@@ -83,7 +82,7 @@ class BHAComponent:
         if not m:
             return False, message
         try:
-            self.bha.advance(self.dt, u, m)
+            self.bha.advance(self.dt, u, m, self.wave, self.Z_a, self.Z_t)
         except BHAStepError as err:
             return False, str(err)
         return True, ""

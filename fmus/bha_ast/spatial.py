@@ -1,6 +1,5 @@
-"""Stabilizer/borehole spatial Coulomb friction (2.18-2.26) and the contact solve of the lumped
-BM / AST models of chapters 2 and 4 (2.2-2.5, 4.23-4.38): every set-valued law of a step solved
-together (the step itself is :mod:`drillcosim.fmus.bha_ast.moreau`).
+"""Stabilizer/borehole spatial Coulomb friction (2.18-2.26) and the lumped BM / AST steps of
+chapters 2 and 4 (2.2-2.5, 4.23-4.38), solved with the wear-flat laws in one Moreau step.
 
 Contacts.  All set-valued forces of a lumped model are collected in lam with generalized
 directions Wc (the columns of W in 2.3 / 2.5); the contact velocities are gamma = Wc^T u:
@@ -16,9 +15,10 @@ BM: q = [U_b, Phi_b], rho_1 = mu_w F_N.  AST: q = [U, U_b, Phi_b] (Phi from the 
 constraint 2.4), rho_1 = Delta mu_w F_N above the AST, rho_2 = (1 - Delta) mu_w F_N below.
 F_N = B_F M_BHA g sin(Theta) (2.19): Theta = 0 gives rho = 0 and the discs carry nothing.
 
-Step (Moreau's midpoint rule, Algorithm B.1): u^E = v + dt M^-1 Wc lam with the free
-velocity v, where lam solves all inclusions (2.14, 2.15, 2.25) at u^E together:
-gamma^E = Wc^T v + G lam with the constant Delassus matrix G = dt Wc^T M^-1 Wc.  :func:`contact_solve` does block
+Step (Moreau's midpoint rule, Algorithm B.1): q^M = q^B + u^B dt/2, free velocity
+v = u^B + dt M^-1 H(q^M, u^B), u^E = v + dt M^-1 Wc lam, q^E = q^M + u^E dt/2, where lam
+solves all inclusions (2.14, 2.15, 2.25) at u^E together: gamma^E = Wc^T v + G lam with the
+constant Delassus matrix G = dt Wc^T M^-1 Wc.  :func:`contact_solve` does block
 Gauss-Seidel over the contacts: the wear-flat block by
 :func:`drillcosim.fmus.bha_ast.kernels.wearflat_prox` and each disc block exactly by
 :func:`disc_contact`, until no multiplier changes by more than tol times the size of its set.
@@ -36,19 +36,22 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
-from .kernels import wearflat_prox, wearflat_regime
+from .kernels import ast_forces, ast_inverse_mass, wearflat_prox, wearflat_regime
 
-# The helpers of the contact solve are inlined into the step (inline="always"): a numba
-# call with array arguments costs ~0.1 us, as much as a contact sweep.
+# The helpers of the step kernels below are inlined into them (inline="always"): a numba
+# call with array arguments costs ~0.1 us, as much as a contact sweep; this and the
+# no-disc shortcut of contact_solve raised the AST ratio of bench/bench_lumped.py by ~15%.
 
 # Newton steps of the disc secular equation: monotone convergence from the left, and
 # quadratic once close; 60 is far above the ~10 that 1e-15 relative accuracy takes.
 DISC_MAX_ITER = 60
 
-# Budget of block sweeps of contact_solve (chosen): far above the at most 5 that a step of
-# the chapter-2 studies takes with the pair finish, and a bound on the work of a step.
+# Budget of block sweeps of contact_solve (chosen): without the pair finish the sweeps took
+# up to 4851 in the chapter-2 studies and 38 runs ran out of 5000; with it every step of
+# ch2_operating and ch2_tool_design takes at most 5 (2 in most steps).
 MAX_SWEEPS = 5000
 
 
@@ -128,6 +131,16 @@ def delassus(dt, Minv, Wc, G):
 
 
 @njit(cache=True)
+def bm_contact_directions(R, Wc):
+    """Generalized force directions W of the BM model (2.3), written into Wc (2 x 4)."""
+    Wc[:, :] = 0.0
+    Wc[0, 0] = 1.0
+    Wc[1, 1] = 1.0
+    Wc[0, 2] = 1.0
+    Wc[1, 3] = R
+
+
+@njit(cache=True)
 def ast_contact_directions(R, alpha, Wc):
     """Generalized force directions W of the AST model (2.5), written into Wc (3 x 6).
 
@@ -159,11 +172,10 @@ def _coupled(G, gam, lam, i, o, nb):
 def _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
     """One block Gauss-Seidel sweep of :func:`contact_solve`, updating lam in place.
 
-    Returns (ok, done, bit_disc_slides, iterations): ok is False if the wear-flat solve
-    failed; done when the sweep changed lambda_a by at most tol W_f_max, lambda_t by
-    tol f_ratio W_f_max and each disc force by tol rho; bit_disc_slides when the disc on the
-    bit's own velocities (the last block) ended on its circle; the wear-flat solve's
-    iterations.
+    Returns (ok, done, bit_disc_slides): ok is False if the wear-flat solve failed; done
+    when the sweep changed lambda_a by at most tol W_f_max, lambda_t by tol f_ratio W_f_max
+    and each disc force by tol rho; bit_disc_slides when the disc on the bit's own
+    velocities (the last block) ended on its circle.
     """
     nc = lam.shape[0]
     old_a = lam[0]
@@ -173,7 +185,7 @@ def _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
     it, ok = wearflat_prox(v_a, v_t, G[0, 0], G[0, 1], G[1, 1], W_f_max, f_ratio, tol,
                            max_iter, lam)
     if not ok:
-        return False, False, False, it
+        return False, False, False
     done = abs(lam[0] - old_a) <= tol * W_f_max and abs(lam[1] - old_t) <= tol * f_ratio * W_f_max
     slides = False
     for o in range(2, nc, 2):
@@ -187,7 +199,7 @@ def _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam):
         slides = steps > 0 and o == nc - 2
         lam[o] = l0
         lam[o + 1] = l1
-    return True, done, slides, it
+    return True, done, slides
 
 
 @njit(cache=True, inline="always")
@@ -241,9 +253,7 @@ def _pair_candidate(kind, regime, gam, G, W_f_max, f_ratio, rho, lam):
       (:func:`disc_contact`).
 
     ok is False when the equations have no solution.  The caller keeps the candidate only
-    if a sweep leaves it in place (then it is the fixed point the sweeps tend to).  One
-    function for the three states: they share the regime's geometry (c, sig, the bound)
-    and the bit velocities without the pair's forces, which splitting would pass around.
+    if a sweep leaves it in place (then it is the fixed point the sweeps tend to).
     """
     o = lam.shape[0] - 2
     ax = regime // 3
@@ -340,28 +350,25 @@ def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_swe
     every multiplier in its set (the sweep's output).  A rejected candidate leaves the
     iterate as it was.
 
-    Updates lam in place (its entry value is the first guess); returns (sweeps, iterations,
-    converged), sweeps counting the checks, after at most max_sweeps sweeps, iterations
-    those of the last wear-flat solve (budget max_iter each).  lam.shape[0] is 4 (BM) or
-    6 (AST).
+    Updates lam in place (its entry value is the first guess); returns (sweeps, converged),
+    sweeps counting the checks, after at most max_sweeps sweeps; max_iter is the budget of
+    each wear-flat solve.  lam.shape[0] is 4 (BM) or 6 (AST).
     """
     nc = lam.shape[0]
     if rho_1 <= 0.0 and rho_2 <= 0.0:      # no disc: the wear-flat block alone is exact
         it, ok = wearflat_prox(gam[0], gam[1], G[0, 0], G[0, 1], G[1, 1], W_f_max, f_ratio,
                                tol, max_iter, lam)
-        return 1, it, ok
+        return 1, ok
     rho_bit = rho_1 if nc == 4 else rho_2
     regime = -1
     n = 0
-    it = 0
-    for _ in range(max_sweeps):
-        ok, done, slides, it = _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter,
-                                      lam)
+    for k in range(1, max_sweeps + 1):
+        ok, done, slides = _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, lam)
         n += 1
         if not ok:
-            return n, it, False
+            return n, False
         if done:
-            return n, it, True
+            return n, True
         now = _slow_pair_regime(lam, W_f_max, f_ratio, slides)
         if now >= 0 and now == regime:
             s0, s1, s2, s3 = lam[0], lam[1], lam[2], lam[3]
@@ -376,17 +383,100 @@ def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_swe
                 lam[1] = lt
                 lam[nc - 2] = d0
                 lam[nc - 1] = d1
-                ok, done, _, it = _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol,
-                                         max_iter, lam)
+                ok, done, _ = _sweep(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter,
+                                     lam)
                 n += 1
                 if ok and done:
-                    return n, it, True
+                    return n, True
                 lam[0], lam[1], lam[2], lam[3] = s0, s1, s2, s3
                 if nc == 6:
                     lam[4] = s4
                     lam[5] = s5
         regime = now
-    return n, it, False
+    return n, False
+
+
+@njit(cache=True, inline="always")
+def moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps,
+                  u, lam, gam):
+    """Velocity update (B.34): u <- u + dt M^-1 (H + Wc lam) with lam from :func:`contact_solve`.
+
+    ``gam`` (nc) is work space; H is overwritten.  Returns (sweeps, converged).
+    """
+    ndof, nc = Wc.shape
+    for a in range(ndof):
+        s = 0.0
+        for b in range(ndof):
+            s += Minv[a, b] * H[b]
+        u[a] += dt * s
+    for i in range(nc):
+        s = 0.0
+        for a in range(ndof):
+            s += Wc[a, i] * u[a]
+        gam[i] = s
+    sweeps, ok = contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter,
+                               max_sweeps, lam)
+    for b in range(ndof):          # H now holds the contact forces Wc lam
+        f = 0.0
+        for i in range(nc):
+            f += Wc[b, i] * lam[i]
+        H[b] = f
+    for a in range(ndof):
+        s = 0.0
+        for b in range(ndof):
+            s += Minv[a, b] * H[b]
+        u[a] += dt * s
+    return sweeps, ok
+
+
+@njit(cache=True)
+def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
+                   tol, max_iter, max_sweeps, q, u, lam, H, gam):
+    """One Moreau-midpoint step of the lumped BM model, eqs. (2.2)-(2.3) / (4.27)-(4.31).
+
+    q = [U_b, Phi_b], u = [V_b, Omega_b], Minv = diag(1/M, 1/I), Wc from
+    :func:`bm_contact_directions`, G from :func:`delassus`.  W_L, T_L: force and torque of
+    the lumped pipe at (t^M, q^M, u^B) (W_s - H_0 - D V_b and C_p (Omega_0 t - Phi_b),
+    :mod:`drillcosim.fmus.drillpipe.lumped`); H = [W_L - W_c, T_L - T_c - D_phi Omega_b] (2.3).
+    H (2) and gam (4) are work space.  Returns (sweeps, converged).
+    """
+    h = 0.5 * dt
+    q[0] += h * u[0]
+    q[1] += h * u[1]
+    H[0] = W_L - W_c
+    H[1] = T_L - T_c - D_phi * u[1]
+    sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, 0.0, tol,
+                               max_iter, max_sweeps, u, lam, gam)
+    q[0] += h * u[0]
+    q[1] += h * u[1]
+    return sweeps, ok
+
+
+@njit(cache=True)
+def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_L, T_L, W_c,
+                    T_c, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, q, u, lam,
+                    H, gam):
+    """One Moreau-midpoint step of the lumped AST model, eqs. (2.4)-(2.5) / (4.32)-(4.38).
+
+    q = [U, U_b, Phi_b], u = [V, V_b, Omega_b]; Minv from
+    :func:`drillcosim.fmus.bha_ast.kernels.ast_inverse_mass` (the mass matrix of 2.5 / 4.38a), Wc from
+    :func:`ast_contact_directions`.  W_L = W_as - H_0 - D V and T_L = C_p (Omega_0 t - Phi)
+    act on the upper section (Phi = Y of 2.5, from the spline), W_bs on the lower one:
+    H from :func:`drillcosim.fmus.bha_ast.kernels.ast_forces` with W_a = 0 (the weight is in W_L).
+    H (3) and gam (6) are work space.  Returns (sweeps, converged).
+    """
+    h = 0.5 * dt
+    q[0] += h * u[0]
+    q[1] += h * u[1]
+    q[2] += h * u[2]
+    H[0], H[1], H[2] = ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, 0.0, W_bs, W_L, T_L, W_c,
+                                  T_c, q[0] - q[1], u[0], u[1], u[2])
+    sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol,
+                               max_iter, max_sweeps, u, lam, gam)
+    q[0] += h * u[0]
+    q[1] += h * u[1]
+    q[2] += h * u[2]
+    return sweeps, ok
 
 
 def disc_radii(model: str, stabilizer, g: float) -> tuple[float, float]:
@@ -398,3 +488,31 @@ def disc_radii(model: str, stabilizer, g: float) -> tuple[float, float]:
     if model == "BM":
         return F, 0.0
     return st.Delta * F, (1.0 - st.Delta) * F
+
+
+def lumped_matrices(bha, R: float, dt: float):
+    """(Minv, Wc, G) of the lumped BM or AST model (a BHAParams) for step dt."""
+    if bha.model == "BM":
+        return bm_matrices(bha.M, bha.I, R, dt)
+    Minv = np.empty((3, 3))
+    ast_inverse_mass(bha.M_a, bha.I_a, bha.M_b, bha.I_b, bha.alpha, Minv)
+    return (Minv, *ast_matrices(Minv, R, bha.alpha, dt))
+
+
+def bm_matrices(M: float, I: float, R: float, dt: float):
+    """(Minv, Wc, G) of the BM model for step dt (constant over a run)."""
+    Minv = np.diag([1.0 / M, 1.0 / I])
+    Wc = np.empty((2, 4))
+    bm_contact_directions(R, Wc)
+    G = np.empty((4, 4))
+    delassus(dt, Minv, Wc, G)
+    return Minv, Wc, G
+
+
+def ast_matrices(Minv: np.ndarray, R: float, alpha: float, dt: float):
+    """(Wc, G) of the AST model for step dt, given its inverse mass matrix."""
+    Wc = np.empty((3, 6))
+    ast_contact_directions(R, alpha, Wc)
+    G = np.empty((6, 6))
+    delassus(dt, Minv, Wc, G)
+    return Wc, G

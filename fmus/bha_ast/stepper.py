@@ -1,13 +1,12 @@
-"""State holder for the lumped BHA: calls the moreau kernels, keeps time, reports failures."""
+"""State holder for the lumped BHA: calls the kernels, keeps time, reports failures."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from . import kernels, moreau
+from . import kernels
 from .params import BHAParams
-from .spatial import disc_radii
 
 
 class BHAStepError(RuntimeError):
@@ -15,21 +14,15 @@ class BHAStepError(RuntimeError):
 
 
 class BHAStepper:
-    """Lumped BHA, BM (5.18 / 2.3) or AST (5.22-5.24 / 2.5) as chosen by ``params.model``.
+    """Lumped BHA, BM (5.18) or AST (5.22-5.24) as chosen by ``params.model``.
 
     ``step(dt, W_L, T_L, W_c, T_c, W_f_max, f_ratio)`` advances one Moreau-midpoint step
-    with the inputs held over it (:mod:`drillcosim.fmus.bha_ast.moreau`).  The initial
-    state is given in physical variables; for BM U_L = U_b, V_L = V_b (5.19), for AST
-    Phi_L and Omega_L follow from the spline constraint (5.24), (5.46).  W_f, T_f and
-    ``lam_T`` (the stabilizer forces) start the first contact solve.
-
-    ``weights`` (W_a, W_b): the section weights of the moreau constants, by default
-    chapter 5's (M g for BM, M_a g and M_b g for AST); the lumped models pass (0, W_bs).
-    ``stabilizer``: a :class:`~drillcosim.fmus.bha_ast.stabilizer_params.StabilizerParams`
-    whose friction enters the step (2.18-2.26); the outputs y then carry its forces and
-    the sweeps (:func:`~drillcosim.fmus.bha_ast.moreau.bha_outputs`).  Time is t0 + n dt
-    counted in whole steps (restarted from the current time when dt changes).  A failed
-    step raises :class:`BHAStepError` and leaves the state as before the step.
+    with the inputs held over it (signs and meaning as in :mod:`drillcosim.fmus.bha_ast.kernels`).
+    The initial state is given in physical variables; for BM U_L = U_b, V_L = V_b (5.19),
+    for AST Phi_L and Omega_L follow from the spline constraint (5.24), (5.46).  W_f, T_f
+    start the first prox iteration (e.g. the steady state's W_f0, T_f0).  Time is
+    t0 + n dt counted in whole steps (restarted from the current time when dt changes).
+    A failed step raises :class:`BHAStepError` and leaves the state as before the step.
     """
 
     component = "bha_ast"
@@ -37,92 +30,78 @@ class BHAStepper:
     def __init__(self, params: BHAParams, *, U_b: float = 0.0, Phi_b: float = 0.0,
                  V_b: float = 0.0, Omega_b: float = 0.0, U_L: float | None = None,
                  V_L: float | None = None, W_f: float = 0.0, T_f: float = 0.0,
-                 lam_T=(0.0, 0.0, 0.0, 0.0), t0: float = 0.0, weights=None,
-                 stabilizer=None):
-        self.params = p = params
-        self.ast = p.model == "AST"
+                 t0: float = 0.0):
+        self.params = params
+        self.ast = params.model == "AST"
         U_L = U_b if U_L is None else U_L
         V_L = V_b if V_L is None else V_L
         if self.ast:
             self.q = np.array([U_L, U_b, Phi_b], dtype=float)
             self.u = np.array([V_L, V_b, Omega_b], dtype=float)
-            lam_T = tuple(lam_T)
+            self.Minv = np.empty((3, 3))
+            kernels.ast_inverse_mass(params.M_a, params.I_a, params.M_b, params.I_b,
+                                     params.alpha, self.Minv)
         else:
             if U_L != U_b or V_L != V_b:
                 raise ValueError(f"BM BHA: U_L = {U_L!r}, V_L = {V_L!r} must equal U_b = {U_b!r}, "
                                  f"V_b = {V_b!r} (rigid BHA, eq. 5.19)")
             self.q = np.array([U_b, Phi_b], dtype=float)
             self.u = np.array([V_b, Omega_b], dtype=float)
-            lam_T = tuple(lam_T)[:2]
-        self.lam = np.array([-W_f, -T_f, *lam_T], dtype=float)
-        if weights is None:
-            weights = (p.M_a * p.g, p.M_b * p.g) if self.ast else (p.M * p.g, 0.0)
-        self.stabilizer = stabilizer
-        contacts = None if stabilizer is None else (
-            stabilizer.R, *disc_radii(p.model, stabilizer, p.g))
-        self.constants = moreau.bha_constants(p, W_a=weights[0], W_b=weights[1],
-                                              stabilizer=contacts)
-        self._dt = 0.0
-        self.Minv, self.G = moreau.bha_matrices(self.ast, self.constants, p, 1.0)
-        self._saved = np.empty((3, self.lam.shape[0]))
-        self._state = (self.q, self.u, self.lam, self._saved, np.empty(self.lam.shape[0]),
-                       np.zeros(2))
-        self.y = np.empty(moreau.N_CONTRACT + (1 if stabilizer is None else 5))
+        self.lam = np.array([-W_f, -T_f], dtype=float)
+        p = params
+        if self.ast:
+            self._constants = np.array([p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b,
+                                        p.M_a * p.g, p.M_b * p.g])
+        else:
+            self.Minv = np.zeros((3, 3))
+            self._constants = np.array([p.M, p.I, p.D_phi, p.M * p.g])
+        self._saved = np.empty((3, 3))
+        self._used = np.zeros(2)
+        self._inputs = np.zeros(8)
+        self.y = np.empty(11)
+        kernels.bha_outputs(self.ast, p.alpha, self.q, self.u, self.lam, 0, self.y)
+        # the arguments of kernels.bha_steps after the inputs, bound once
+        self._bound = (self._constants, self.Minv, p.prox_tol, p.prox_max_iter, self.q, self.u,
+                       self.lam, self._saved, self._used, self.y)
         self._t_base = float(t0)
+        self._dt = 0.0
         self._n = 0
         self.n_iter = 0
-        self.sweeps = 0
         self.converged = True
-        self._write_outputs()
-
-    def kernel_args(self, dt: float):
-        """(K, S, y) of the moreau kernels for steps of length dt (module doc there)."""
-        if dt != self._dt:
-            self._t_base, self._dt, self._n = self.t, dt, 0
-            self.Minv[:], self.G[:] = moreau.bha_matrices(self.ast, self.constants, self.params, dt)
-        return (self.constants, self.Minv, self.G), self._state, self.y
-
-    def set_coupling(self, wave: bool, Z_a: float = 0.0, Z_t: float = 0.0) -> None:
-        """Force coupling (W_L, T_L are inputs) or wave coupling (the BHA closes the pipe's
-        transmission line with the impedances Z_a, Z_t, :func:`moreau.bha_steps`)."""
-        c = self.constants
-        c[moreau.Z_A], c[moreau.Z_T], c[moreau.WAVE] = Z_a, Z_t, float(wave)
 
     # -- stepping ---------------------------------------------------------------------
     def step(self, dt: float, W_L: float, T_L: float, W_c: float, T_c: float,
              W_f_max: float, f_ratio: float) -> None:
-        """Advance one step of length dt; raise BHAStepError on failure."""
-        self.advance(dt, np.array([W_L, T_L, W_c, T_c, W_f_max, f_ratio, 0.0, 0.0]), 1)
+        """Advance one step of length dt (5.36-5.41); raise BHAStepError on failure."""
+        self._inputs[:6] = W_L, T_L, W_c, T_c, W_f_max, f_ratio
+        self.advance(dt, self._inputs, 1)
 
-    def advance(self, dt: float, inputs: np.ndarray, m: int) -> None:
+    def advance(self, dt: float, inputs: np.ndarray, m: int, wave: bool = False,
+                Z_a: float = 0.0, Z_t: float = 0.0) -> None:
         """m steps of length dt with inputs = (W_L, T_L, W_c, T_c, W_f_max, f_ratio[,
-        alpha_a_L, alpha_t_L]) held (:func:`moreau.bha_steps`).  The outputs ``y`` are
+        alpha_a_L, alpha_t_L]) held, W_L and T_L from the transmission line if ``wave``
+        (:func:`kernels.bha_steps`).  The outputs ``y`` (:func:`kernels.bha_outputs`) are
         current afterwards.  On failure the steps before the failed one are kept, the
         failed one is undone and BHAStepError names it."""
-        K, S, y = self.kernel_args(dt)
-        done, status, sweeps, n_iter = moreau.bha_steps(m, dt, inputs, K, S, y)
+        done, status, n_iter = kernels.bha_steps(m, dt, self.ast, wave, Z_a, Z_t, inputs,
+                                                 *self._bound)
+        if dt != self._dt:
+            self._t_base, self._dt, self._n = self.t, dt, 0
         self._n += done
-        self.sweeps, self.n_iter = sweeps, n_iter
-        self.converged = status != moreau.STEP_NOT_CONVERGED
-        if status != moreau.STEP_OK:
-            self._raise(status, dt, inputs)
-
-    def _raise(self, status: int, dt: float, inputs: np.ndarray):
+        self.n_iter, self.converged = n_iter, status != kernels.STEP_NOT_CONVERGED
+        if status == kernels.STEP_OK:
+            return
         p = self.params
-        W_L, T_L = self._state[5].tolist()
+        W_L, T_L = self._used.tolist()
         W_c, T_c, W_f_max, f_ratio = inputs[2:6].tolist()
-        if status == moreau.STEP_BAD_INPUT:
+        if status == kernels.STEP_BAD_INPUT:
             self._reject(dt=dt, W_L=W_L, T_L=T_L, W_c=W_c, T_c=T_c, W_f_max=W_f_max,
                          f_ratio=f_ratio)
-        if status == moreau.STEP_NOT_CONVERGED:
+        if status == kernels.STEP_NOT_CONVERGED:
             self._restore()
-            what = (f"wear-flat prox (5.40) not converged in {self.n_iter} iterations"
-                    if self.stabilizer is None else
-                    f"contact solve (wear-flat and stabilizer laws) not converged in "
-                    f"{self.sweeps} sweeps")
-            self._fail(f"{what} (tol {p.prox_tol:g}) with W_L = {W_L!r}, T_L = {T_L!r}, "
-                       f"W_c = {W_c!r}, T_c = {T_c!r}, W_f_max = {W_f_max!r}, "
-                       f"f_ratio = {f_ratio!r}, dt = {dt!r}")
+            self._fail(f"wear-flat prox (5.40) not converged in {n_iter} iterations "
+                       f"(tol {p.prox_tol:g}) with W_L = {W_L!r}, T_L = {T_L!r}, W_c = {W_c!r}, "
+                       f"T_c = {T_c!r}, W_f_max = {W_f_max!r}, f_ratio = {f_ratio!r}, dt = {dt!r}")
         state = self._describe()
         self._restore()
         self._fail(f"non-finite state after the step ({state})")
@@ -135,17 +114,14 @@ class BHAStepper:
                 if inputs[k] < 0.0]
         self._fail("invalid input " + ", ".join(bad))
 
-    def _write_outputs(self):
-        moreau.bha_outputs(self.constants, self.q, self.u, self.lam, self.sweeps, self.n_iter,
-                           self.y)
-
     def _restore(self):
-        """Undo the failed step (the state at its start, :func:`moreau.bha_step`)."""
+        """Undo the failed step (the state at its start, :func:`kernels.bha_steps`)."""
         nq = self.q.shape[0]
         self.q[:] = self._saved[0, :nq]
         self.u[:] = self._saved[1, :nq]
-        self.lam[:] = self._saved[2]
-        self._write_outputs()
+        self.lam[:] = self._saved[2, :2]
+        kernels.bha_outputs(self.ast, self.params.alpha, self.q, self.u, self.lam,
+                            self.n_iter, self.y)
 
     def _describe(self) -> str:
         names = ("U_b", "Phi_b", "U_L", "Phi_L", "V_b", "Omega_b", "V_L", "Omega_L", "W_f", "T_f")

@@ -23,7 +23,6 @@ import numpy as np
 from .params import BitParams, BitRockParams, RockLayer
 from .delay import DelayHistoryTooShort
 from .stepper import BR_BACKWARD, BitRockStepper
-from .transport import SubstepBoundError
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from ..common.validation import ParameterError
@@ -70,7 +69,7 @@ class BitRockComponent:
             return False, message
         try:
             done, status = self.br.advance(self.dt, u, m)
-        except (DelayHistoryTooShort, SubstepBoundError) as err:
+        except DelayHistoryTooShort as err:
             return False, str(err)
         if status == BR_BACKWARD:
             return False, (f"bitrock at t = {t + (done - 1) * self.dt!r} s: backward rotation, "

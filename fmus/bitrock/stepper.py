@@ -35,7 +35,7 @@ from .formation import Formation, formation_law
 from .laws import bit_constants
 from .params import BitRockParams
 from .profile import profile_for
-from .transport import CutSurface, SubstepBoundError, too_fast_message, transport_step
+from .transport import CutSurface, depth_of_cut_per_blade, transport_step
 from ..common.validation import check_choice
 
 
@@ -76,32 +76,34 @@ def contact_rules(d, lag, no_cut, W_c, T_c, W_f_max):
     return W_c, T_c, W_f_max
 
 
-B, A, N, L_N, ZETA_STAR, XI, BLADE, TRANSPORT, NO_CUT = range(9)
-"""Layout of the bit constants c, the first entry of the packed law (:func:`bitrock_step`):
-the bit (b, a, n, l_n, zeta*, xi, 2 pi / n, :mod:`drillcosim.fmus.bitrock.laws`) and the
-choices: 1.0 for the transport model (else the delay), 1.0 for BACKWARD_MODES "no_cut"."""
-
-
 @njit(cache=True, inline="always")
-def delay_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab):
-    """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b, total depth of cut d and lag
-    behind the cut front: :func:`~drillcosim.fmus.bitrock.formation.formation_law` (4.8-4.20)
-    with :func:`contact_rules` (bounce; with "no_cut" nothing cut behind the cut front).
-    The law's arrays (c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab) are
-    :attr:`BitRockStepper.law`: the constants c (layout above), the
-    :class:`~drillcosim.fmus.bitrock.formation.FormationArrays` and the
-    :class:`~drillcosim.fmus.bitrock.profile.ProfileTable`, one by one (see
-    :func:`bitrock_step`).  Inlined into its callers (see
-    :func:`~drillcosim.fmus.bitrock.formation.formation_law`)."""
-    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, c[B], c[A],
-                                                        c[N], c[L_N], c[ZETA_STAR], c[XI],
-                                                        u_tab, thz_tab, thx_tab)
-    W_c, T_c, W_f_max = contact_rules(d, lag, c[NO_CUT] != 0.0, W_c, T_c, W_f_max)
+def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
+                  thx_tab):
+    """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b and total depth of cut d.
+
+    :func:`~drillcosim.fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts;
+    zero cutting force and wear-flat bound in bit bounce (:func:`contact_rules`).
+    """
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
+                                                        zeta_star, xi, u_tab, thz_tab, thx_tab)
+    W_c, T_c, W_f_max = contact_rules(d, 0.0, False, W_c, T_c, W_f_max)
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
 
-BR_OK, BR_BAD_KINEMATICS, BR_HISTORY_SHORT, BR_BACKWARD, BR_TOO_FAST = 0, 1, 2, 3, 4
-"""Status codes of :func:`bitrock_step`."""
+@njit(cache=True, inline="always")
+def delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
+              thz_tab, thx_tab):
+    """:func:`interface_law` under the delay model (2.7-2.8): with ``no_cut`` the blades cut
+    nothing while the bit is behind its cut front (W_c = T_c = 0, the wear-flat law kept).
+    Inlined into its callers (see :func:`~drillcosim.fmus.bitrock.formation.formation_law`)."""
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
+                                                        zeta_star, xi, u_tab, thz_tab, thx_tab)
+    W_c, T_c, W_f_max = contact_rules(d, lag, no_cut, W_c, T_c, W_f_max)
+    return W_c, T_c, W_f_max, f_ratio, k, Z_b
+
+
+BR_OK, BR_BAD_KINEMATICS, BR_HISTORY_SHORT, BR_BACKWARD = 0, 1, 2, 3
+"""Status codes of :func:`bitrock_steps`."""
 
 
 @njit(cache=True)
@@ -116,92 +118,63 @@ def bit_report(W_c, T_c, W_f, T_f, a, d):
 
 
 @njit(cache=True, inline="always")
-def write_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y):
-    """y[0:4] = (W_c, T_c, W_f_max, f_ratio), y[8:10] = (k*, Z_b): :func:`delay_law`."""
-    y[0], y[1], y[2], y[3], y[8], y[9] = delay_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab,
+def write_law(U_b, d, lag, no_cut, L, eps, sigma, mu, c, u_tab, thz_tab, thx_tab, y):
+    """y[0:4] = (W_c, T_c, W_f_max, f_ratio), y[8:10] = (k*, Z_b): :func:`delay_law` at U_b,
+    d with the bit constants c of :func:`bitrock_steps`."""
+    y[0], y[1], y[2], y[3], y[8], y[9] = delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu,
+                                                   c[0], c[1], c[2], c[3], c[4], c[5], u_tab,
                                                    thz_tab, thx_tab)
 
 
-@njit(cache=True, inline="always")
-def bitrock_step(transport, dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx, out, c, L,
-                 eps, sigma, mu, u_tab, thz_tab, thx_tab, y):
-    """One step of the component (module doc, steps 1-2) with the bit kinematics
-    kin = (U_b, Phi_b, V_b, Omega_b) at the start of the step, held over it.
-
-    (upsilon, ring_t, ring_phi, ring_u, idx, out) = :attr:`BitRockStepper.state`: the cut
-    surface (5.44) or the delay history (:func:`drillcosim.fmus.bitrock.delay.delay_step`,
-    sampled at the step's midpoint t_M); the law's arrays as :func:`delay_law`.  Nineteen
-    arguments, not two tuples: taken from a tuple inside a stepping loop each array costs
-    a reference count per step, together a third of the step.  ``transport`` (the model,
-    c[TRANSPORT]) is a constant at each call, so that the other model's code is pruned
-    from the caller's loop (present, though never run, it cost ~40% of the step).  Writes y = (W_c, T_c, W_f_max, f_ratio, d, -, -,
-    -, k*, Z_b, bounce steps, t_n, lag) but for W_b, T_b, MSE (:func:`bitrock_steps`).
-
-    Returns BR_OK; BR_BAD_KINEMATICS (refused, nothing changed: V_b, Omega_b not finite or
-    dt <= 0, or the delay's sample not after the last one), BR_HISTORY_SHORT (the delay
-    history too short), BR_TOO_FAST (refused: the cut surface would need more than
-    MAX_SUBSTEPS sub-steps), BR_BACKWARD (the step ended behind the cut front with
-    "stop": the caller refuses it).
-    """
-    U_b, Phi_b, V_b, Omega_b = kin
-    n = c[N]
-    lag = y[12]
-    if transport:
-        m = transport_step(upsilon, V_b, Omega_b, dt, n)
-        if m == -1:
-            return BR_BAD_KINEMATICS
-        if m == -2:
-            return BR_TOO_FAST
-        d_n = upsilon[upsilon.shape[0] - 1]     # (5.15)
-    else:
-        U_b = U_b + 0.5 * dt * V_b
-        status = delay_step(t_M, Phi_b + 0.5 * dt * Omega_b, U_b, c[BLADE], ring_t, ring_phi,
-                            ring_u, idx, out)
-        if status == 1:
-            return BR_HISTORY_SHORT
-        if status == 2:
-            return BR_BAD_KINEMATICS
-        y[11] = out[0]
-        d_n = out[1]
-        lag = out[2]
-        y[12] = lag
-    d = n * d_n
-    y[4] = d
-    y[10] += in_bounce(d)
-    write_law(U_b, d, lag, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y)
-    if c[NO_CUT] == 0.0 and behind_cut_front(lag):
-        return BR_BACKWARD
-    return BR_OK
-
-
 @njit(cache=True)
-def bitrock_steps(m, dt, t_k, inp, st, law, y):
-    """m steps of :func:`bitrock_step` with inp = (V_b, Omega_b, U_b, Phi_b, W_f, T_f) held;
-    step j starts at U_b + j dt V_b, Phi_b + j dt Omega_b (positions extrapolated with the
-    held velocities) and its midpoint is at t_k = (t_base, k): t_base + (k + j + 1/2) dt.
-    Then W_b, T_b, MSE of the realized W_f, T_f (:func:`bit_report`).
+def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, upsilon, ring_t, ring_phi, ring_u,
+                  idx, delay_out, L, eps, sigma, mu, c, u_tab, thz_tab, thx_tab, y):
+    """m steps of the component (module doc, steps 1-2) with the bit kinematics
+    inp = (V_b, Omega_b, U_b, Phi_b, W_f, T_f) held; step j starts at U_b + j dt V_b,
+    Phi_b + j dt Omega_b (positions extrapolated with the held velocities).
 
-    Returns (steps done, status): a refused step is step done + 1; BR_BACKWARD ends step
-    ``done`` (taken; the caller refuses it).
+    ``transport``: the cut surface ``upsilon`` (5.44); else the delay history (ring_*,
+    idx, delay_out of :func:`drillcosim.fmus.bitrock.delay.delay_step`, sampled at the step's
+    midpoint, time t_base + (k + j + 1/2) dt).  c = (b, a, n, l_n, zeta_star, xi,
+    2 pi / n).  y = (W_c, T_c, W_f_max, f_ratio, d, W_b, T_b, MSE, k*, Z_b, bounce steps,
+    t_n, lag): the law's outputs, bounce count, t_n and lag after every step; W_b, T_b,
+    MSE with the realized W_f, T_f (:func:`bit_report`) once all m steps are done.
+
+    Returns (steps done, status): BR_OK; BR_BAD_KINEMATICS (step done + 1 refused: V_b,
+    Omega_b not finite or dt <= 0, or the delay's sample not after the last one),
+    BR_HISTORY_SHORT (the delay history too short), BR_BACKWARD (step ``done`` ended
+    behind the cut front with no_cut off: the caller refuses the step).
     """
     V_b, Omega_b, U_0, Phi_0 = inp[0], inp[1], inp[2], inp[3]
-    t_base, k = t_k
-    upsilon, ring_t, ring_phi, ring_u, idx, out = st
-    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
+    a, n, blade_angle = c[1], c[2], c[6]
+    lag = y[12]
+    d = y[4]
     for j in range(m):
-        kin = (U_0 + j * dt * V_b, Phi_0 + j * dt * Omega_b, V_b, Omega_b)
-        t_M = t_base + (k + j + 0.5) * dt
-        if c[TRANSPORT] != 0.0:
-            status = bitrock_step(True, dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx,
-                                  out, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y)
+        U_b = U_0 + j * dt * V_b
+        Phi_b = Phi_0 + j * dt * Omega_b
+        if transport:
+            if transport_step(upsilon, V_b, Omega_b, dt, n) < 0:
+                return j, BR_BAD_KINEMATICS
+            d_n = depth_of_cut_per_blade(upsilon)
         else:
-            status = bitrock_step(False, dt, t_M, kin, upsilon, ring_t, ring_phi, ring_u, idx,
-                                  out, c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab, y)
-        if status == BR_BACKWARD:
-            return j + 1, status
-        if status != BR_OK:
-            return j, status
-    y[5], y[6], y[7] = bit_report(y[0], y[1], inp[4], inp[5], c[A], y[4])
+            U_b = U_b + 0.5 * dt * V_b
+            status = delay_step(t_base + (k + j + 0.5) * dt, Phi_b + 0.5 * dt * Omega_b, U_b,
+                                blade_angle, ring_t, ring_phi, ring_u, idx, delay_out)
+            if status == 1:
+                return j, BR_HISTORY_SHORT
+            if status == 2:
+                return j, BR_BAD_KINEMATICS
+            y[11] = delay_out[0]
+            d_n = delay_out[1]
+            lag = delay_out[2]
+            y[12] = lag
+        d = n * d_n
+        y[4] = d
+        y[10] += in_bounce(d)
+        write_law(U_b, d, lag, no_cut, L, eps, sigma, mu, c, u_tab, thz_tab, thx_tab, y)
+        if not no_cut and behind_cut_front(lag):
+            return j + 1, BR_BACKWARD
+    y[5], y[6], y[7] = bit_report(y[0], y[1], inp[4], inp[5], a, d)
     return m, BR_OK
 
 
@@ -214,13 +187,12 @@ class BitRockStepper:
     outputs are the vector ``y`` (its layout there; also properties).  Time is t0 + k dt
     from an integer counter.  ``backward``: one of BACKWARD_MODES (delay model only; with
     "stop" :meth:`advance` ends at the first step behind the cut front, BR_BACKWARD).
-    ``capacity``: samples of the delay history (:class:`~drillcosim.fmus.bitrock.delay.DelayHistory`).
     """
 
     component = "bitrock"
 
     def __init__(self, params: BitRockParams, V_0: float, Omega_0: float, t0: float = 0.0,
-                 U_0: float = 0.0, backward: str = "stop", capacity: int = 65536):
+                 U_0: float = 0.0, backward: str = "stop"):
         check_choice("BitRockStepper.backward", backward, BACKWARD_MODES)
         self.params = params
         self.no_cut = backward == "no_cut"
@@ -231,23 +203,19 @@ class BitRockStepper:
         self.formation = Formation.from_params(params).arrays()
         self.b = bit.b
         c = self.consts
+        self._c = np.array([bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, 2.0 * math.pi / c.n])
         d_n0 = 2.0 * math.pi * V_0 / (bit.n * Omega_0)
         self.transport = params.doc_model == "transport"
-        self.constants = np.array([bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
-                                   2.0 * math.pi / c.n, float(self.transport),
-                                   float(self.no_cut)])   # layout B ... NO_CUT
         if self.transport:
             self.cut = CutSurface(params.n_theta, bit.n, d_n0)
             self.delay = None
-            self.state = (self.cut.upsilon,) + (np.empty(1),) * 3 + (
-                np.zeros(3, dtype=np.int64), np.zeros(3))
+            self._history = (np.empty(1),) * 3 + (np.zeros(3, dtype=np.int64), np.zeros(3))
         else:
             self.cut = None
-            self.delay = h = DelayHistory(bit.n, Omega_0, V_0, capacity, t_0=t0, u_0=U_0)
-            self.state = (np.empty(1), h.ring_t, h.ring_phi, h.ring_u, h.idx, h.out)
-        f, tab = self.formation, self.table
-        self.law = (self.constants, f.L, f.eps, f.sigma, f.mu, tab.u_tab, tab.thz_tab,
-                    tab.thx_tab)
+            self.delay = DelayHistory(bit.n, Omega_0, V_0, t_0=t0, u_0=U_0)
+            h = self.delay
+            self._history = (h.ring_t, h.ring_phi, h.ring_u, h.idx, h.out)
+        self._upsilon = self.cut.upsilon if self.transport else np.empty(1)
         self.t0 = float(t0)
         self.k = 0
         self.dt = 0.0
@@ -255,8 +223,13 @@ class BitRockStepper:
         self._inputs = np.zeros(6)
         self.y[4] = c.n * d_n0
         self.y[11] = 2.0 * math.pi / (bit.n * Omega_0)
-        write_law(U_0, self.d, 0.0, *self.law, self.y)
+        f, tab = self.formation, self.table
+        write_law(U_0, self.d, 0.0, self.no_cut, f.L, f.eps, f.sigma, f.mu, self._c, tab.u_tab,
+                  tab.thz_tab, tab.thx_tab, self.y)
         self.y[5], self.y[6], self.y[7] = self.report(0.0, 0.0)
+        # the array arguments of bitrock_steps after u, bound once
+        self._arrays = (self._upsilon, *self._history, f.L, f.eps, f.sigma, f.mu, self._c,
+                        tab.u_tab, tab.thz_tab, tab.thx_tab, self.y)
 
     @property
     def t(self) -> float:
@@ -281,39 +254,24 @@ class BitRockStepper:
         self._inputs[:4] = V_b, Omega_b, U_b, Phi_b
         return self.advance(dt, self._inputs, 1)[1]
 
-    def kernel_args(self, dt: float):
-        """(st, law, y) of :func:`bitrock_step` for steps of length dt (restarts the time
-        count when dt changes)."""
-        if dt != self.dt:
-            self.t0, self.k, self.dt = self.t, 0, dt
-        return self.state, self.law, self.y
-
     def advance(self, dt: float, u: np.ndarray, m: int) -> tuple[int, int]:
         """m steps of :func:`bitrock_steps` with u = (V_b, Omega_b, U_b, Phi_b, W_f, T_f)
         held; returns its (steps done, status), status BR_OK or BR_BACKWARD.
-        Raises :class:`~drillcosim.fmus.bitrock.delay.DelayHistoryTooShort`,
-        :class:`~drillcosim.fmus.bitrock.transport.SubstepBoundError` or ValueError (bad
+        Raises :class:`~drillcosim.fmus.bitrock.delay.DelayHistoryTooShort` or ValueError (bad
         kinematics) naming the time."""
-        st, law, y = self.kernel_args(dt)
-        done, status = bitrock_steps(m, dt, (self.t0, self.k), u, st, law, y)
+        if dt != self.dt:
+            self.t0, self.k, self.dt = self.t, 0, dt
+        done, status = bitrock_steps(m, dt, self.t0, self.k, self.transport, self.no_cut, u,
+                                     *self._arrays)
         self.k += done
-        if status not in (BR_OK, BR_BACKWARD):
-            raise self.failure(status, dt, u[:4].tolist(), self.t)
-        return done, status
-
-    def failure(self, status: int, dt: float, inputs, t: float) -> Exception:
-        """The error of the step at time t refused with ``status`` (:func:`bitrock_step`);
-        ``inputs`` the kinematics (V_b, Omega_b, U_b, Phi_b) it was given."""
-        where = f"{self.component} at t = {t!r} s"
-        V_b, Omega_b, U_b, Phi_b = inputs
         if status == BR_HISTORY_SHORT:
-            return self.delay.too_short(self.t0 + (self.k + 0.5) * dt)
-        if status == BR_TOO_FAST:
-            return SubstepBoundError(too_fast_message(where, Omega_b, int(self.consts.n), dt,
-                                                      self.cut.upsilon.shape[0] - 1))
-        return ValueError(f"{where}: cannot step with V_b = {V_b!r} m/s, Omega_b = {Omega_b!r} "
-                          f"rad/s, U_b = {U_b!r} m, Phi_b = {Phi_b!r} rad, dt = {dt!r} s (need "
-                          f"finite values and dt > 0)")
+            raise self.delay.too_short(self.t0 + (self.k + 0.5) * dt)
+        if status == BR_BAD_KINEMATICS:
+            V_b, Omega_b, U_b, Phi_b = u[:4].tolist()
+            raise ValueError(f"bit-rock at t = {self.t!r} s: cannot step with V_b = {V_b!r} m/s, "
+                             f"Omega_b = {Omega_b!r} rad/s, U_b = {U_b!r} m, Phi_b = {Phi_b!r} "
+                             f"rad, dt = {dt!r} s (need finite values and dt > 0)")
+        return done, status
 
     def report(self, W_f: float, T_f: float):
         """W_b, T_b, MSE of the realized contact W_f, T_f (:func:`bit_report`)."""

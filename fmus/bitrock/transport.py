@@ -31,7 +31,7 @@ sigma = 0.063.
 
 Fast rotation.  In stick-slip Omega_b reaches several times Omega_0: the kernel then
 takes m = ceil(C) equal sub-steps of dt / m (C / m <= 1, landing exactly on dt) and
-returns m, at most MAX_SUBSTEPS.
+returns m.
 
 Regimes the thesis leaves open, chosen here:
 
@@ -99,14 +99,6 @@ def n_substeps(courant):
     return max(1, int(math.ceil(abs(courant) * (1.0 - 1e-12))))
 
 
-MAX_SUBSTEPS = 1000
-"""Bound on the sub-steps of one :func:`transport_step` (chosen): the default grid has
-C ~ 1 at the nominal speed (:func:`n_theta_courant_one`) and stick-slip peaks reach a few
-times that speed, so 1000 is a margin of two orders of magnitude over any physical run and
-bounds a step's work to 1000 sweeps of the grid.  A faster bit (a diverging state) fails
-the step instead of taking unbounded time."""
-
-
 @numba.njit(cache=True)
 def transport_step(upsilon, v_b, omega_b, dt, n):
     """Advance the cut surface by dt with the upwind scheme (5.44), in place.
@@ -120,16 +112,12 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
     cut).  In forward rotation alone this is (5.44) exactly.  V_b, Omega_b are held over
     dt, which is split into m = ceil(|C|) equal sub-steps.
 
-    Returns m; -1 (state untouched) if V_b, Omega_b are not finite or dt is not > 0; -2
-    (state untouched) if m would exceed MAX_SUBSTEPS.
+    Returns m, or -1 (state untouched) if V_b, Omega_b are not finite or dt is not > 0.
     """
     n_theta = upsilon.shape[0] - 1
     if not (np.isfinite(v_b) and np.isfinite(omega_b) and dt > 0.0):
         return -1
-    courant = courant_number(omega_b, n, dt, n_theta)
-    if abs(courant) > MAX_SUBSTEPS:
-        return -2
-    m = n_substeps(courant)
+    m = n_substeps(courant_number(omega_b, n, dt, n_theta))
     dt_sub = dt / m
     c = abs(courant_number(omega_b, n, dt_sub, n_theta))
     rise = v_b * dt_sub
@@ -165,18 +153,6 @@ def n_theta_courant_one(omega_0: float, n: int, dt: float) -> int:
     return n_theta
 
 
-class SubstepBoundError(RuntimeError):
-    """A cut-surface step would need more than MAX_SUBSTEPS sub-steps (the bit spins too fast)."""
-
-
-def too_fast_message(where: str, omega_b: float, n: int, dt: float, n_theta: int) -> str:
-    """The failure text of a step refused because of MAX_SUBSTEPS."""
-    C = courant_number(omega_b, n, dt, n_theta)
-    return (f"{where}: Omega_b = {omega_b!r} rad/s gives the cut-surface Courant number "
-            f"C = {C:.4g} (5.44), which needs more than MAX_SUBSTEPS = {MAX_SUBSTEPS} "
-            f"sub-steps of dt = {dt!r} s; the bit spins far beyond any physical speed")
-
-
 class CutSurface:
     """The cut surface Upsilon on N + 1 nodes, stepped by :func:`transport_step`.
 
@@ -203,9 +179,6 @@ class CutSurface:
     def step(self, v_b: float, omega_b: float, dt: float) -> int:
         """Advance by dt with the bit velocities held; returns the number of sub-steps."""
         m = transport_step(self.upsilon, v_b, omega_b, dt, self.n)
-        if m == -2:
-            raise SubstepBoundError(too_fast_message("bit-rock cut surface", omega_b, self.n,
-                                                     dt, self.upsilon.shape[0] - 1))
         if m < 0:
             raise ValueError(f"bit-rock cut surface: cannot step with V_b = {v_b!r} m/s, "
                              f"Omega_b = {omega_b!r} rad/s, dt = {dt!r} s (need finite "

@@ -155,73 +155,58 @@ def boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t):
     return W_L, T_L, T_0, V_0
 
 
-C_A, C_T, DT, K_A, K_T, Z_A, Z_T = range(7)
-"""Layout of the pipe constants c: Courant numbers, step, damping, impedances."""
-
-
-@numba.njit(cache=True, inline="always")
-def pipe_step(alpha_a, beta_a, alpha_t, beta_t, u, c):
+@numba.njit(cache=True)
+def pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
+              C_a, C_t, dt, k_a, k_t, Z_a, Z_t):
     """Advance the pipe from t^n to t^{n+1}: steps 9, 1, 8, 2 of Algorithm 5.1.
 
-    u = (V_L, Omega_L, H_0, Omega_0) at t^{n+1}, c the constants (layout above).  Upwind (5.35) of the four families, then on the new
-    level the top conditions (5.32a/b) with H_0, Omega_0 and the bottom conditions
-    (5.33a/b) with the interface velocities V_L, Omega_L, then W_L, T_L by (5.43a/b).
-    Arrays are updated in place; returns (W_L, T_L, T_0, V_0) at t^{n+1}.
+    Upwind (5.35) of the four families, then on the new level the top conditions (5.32a/b)
+    with H_0, Omega_0 and the bottom conditions (5.33a/b) with the interface velocities
+    V_L, Omega_L (all four inputs at t^{n+1}), then W_L, T_L by (5.43a/b).  Arrays are
+    updated in place; returns (W_L, T_L, T_0, V_0) at t^{n+1}.
     """
-    Z_a, Z_t = c[Z_A], c[Z_T]
-    upwind_family(alpha_a, beta_a, c[C_A], c[DT], c[K_A])
-    upwind_family(alpha_t, beta_t, c[C_T], c[DT], c[K_T])
+    upwind_family(alpha_a, beta_a, C_a, dt, k_a)
+    upwind_family(alpha_t, beta_t, C_t, dt, k_t)
     N_a = alpha_a.shape[0] - 1
     N_t = alpha_t.shape[0] - 1
-    alpha_a[0] = alpha_top_hookload(beta_a[0], u[2], Z_a)
-    alpha_t[0] = velocity_end(beta_t[0], u[3])
-    beta_a[N_a] = velocity_end(alpha_a[N_a], u[0])
-    beta_t[N_t] = velocity_end(alpha_t[N_t], u[1])
+    alpha_a[0] = alpha_top_hookload(beta_a[0], H_0, Z_a)
+    alpha_t[0] = velocity_end(beta_t[0], Omega_0)
+    beta_a[N_a] = velocity_end(alpha_a[N_a], V_L)
+    beta_t[N_t] = velocity_end(alpha_t[N_t], Omega_L)
     return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t)
 
 
-@numba.njit(cache=True, inline="always")
-def pipe_update(alpha_a, beta_a, alpha_t, beta_t, u, c, y):
-    """One step of the pipe component: :func:`pipe_step`, then y = (W_L, T_L, T_0, V_0,
-    alpha_a(L), alpha_t(L)), the outputs of the new level and the incoming invariants at
-    x = L (5.26a, 5.27a).  Returns False if an output is not finite.  The invariants come
-    one by one (see :func:`drillcosim.fmus.bha_ast.moreau.bha_step`)."""
-    W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, u, c)
-    y[0] = W_L
-    y[1] = T_L
-    y[2] = T_0
-    y[3] = V_0
+@numba.njit(cache=True)
+def write_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t, y):
+    """y = (W_L, T_L, T_0, V_0, alpha_a(L), alpha_t(L)) of the current level: the outputs
+    of :func:`boundary_outputs` and the incoming invariants at x = L (5.26a, 5.27a)."""
+    y[0], y[1], y[2], y[3] = boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t)
     y[4] = alpha_a[alpha_a.shape[0] - 1]
     y[5] = alpha_t[alpha_t.shape[0] - 1]
-    return (math.isfinite(W_L) and math.isfinite(T_L) and math.isfinite(T_0)
-            and math.isfinite(V_0))
 
 
 @numba.njit(cache=True)
-def write_outputs(inv, c, y):
-    """y as :func:`pipe_update` writes it, of the current level."""
-    a_a, b_a, a_t, b_t = inv
-    y[0], y[1], y[2], y[3] = boundary_outputs(a_a, b_a, a_t, b_t, c[Z_A], c[Z_T])
-    y[4] = a_a[a_a.shape[0] - 1]
-    y[5] = a_t[a_t.shape[0] - 1]
-
-
-@numba.njit(cache=True)
-def pipe_steps(m, inv, u, c, y):
-    """m steps of :func:`pipe_update` with the inputs u = (V_L, Omega_L, H_0, Omega_0) held;
-    inv = (alpha_a, beta_a, alpha_t, beta_t).
+def pipe_steps(m, alpha_a, beta_a, alpha_t, beta_t, u, c, y):
+    """m steps of :func:`pipe_step` with the inputs u = (V_L, Omega_L, H_0, Omega_0) held
+    and constants c = (C_a, C_t, dt, k_a, k_t, Z_a, Z_t); y as :func:`write_outputs`.
 
     Returns the number of steps taken: -1 (nothing done) if an input is not finite, m on
     success, k < m if step k + 1 gave a non-finite W_L, T_L, T_0 or V_0 (it is taken; y
     holds its outputs).
     """
-    if not (math.isfinite(u[0]) and math.isfinite(u[1]) and math.isfinite(u[2])
-            and math.isfinite(u[3])):
+    V_L, Omega_L, H_0, Omega_0 = u[0], u[1], u[2], u[3]
+    if not (math.isfinite(V_L) and math.isfinite(Omega_L) and math.isfinite(H_0)
+            and math.isfinite(Omega_0)):
         return -1
-    alpha_a, beta_a, alpha_t, beta_t = inv
+    C_a, C_t, dt, k_a, k_t, Z_a, Z_t = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
     for k in range(m):
-        if not pipe_update(alpha_a, beta_a, alpha_t, beta_t, u, c, y):
+        W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
+                                       Omega_0, C_a, C_t, dt, k_a, k_t, Z_a, Z_t)
+        if not (math.isfinite(W_L) and math.isfinite(T_L) and math.isfinite(T_0)
+                and math.isfinite(V_0)):
+            write_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t, y)
             return k
+    write_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t, y)
     return m
 
 
@@ -252,15 +237,15 @@ def steady_family(alpha, beta, v_0, f_0, k, Z, c, dx):
 
 
 @numba.njit(cache=True)
-def steady_state(inv, V_0, H_0, Omega_0, T_0, axial, torsion):
-    """Steady drilling state of the pipe (Appendix C.1), in place; axial = (k_a, Z_a, c_a,
-    dx_a), torsion = (k_t, Z_t, c_t, dx_t).
+def steady_state(alpha_a, beta_a, alpha_t, beta_t, V_0, H_0, Omega_0, T_0,
+                 k_a, k_t, Z_a, Z_t, c_a, c_t, dx_a, dx_t):
+    """Steady drilling state of the pipe (Appendix C.1), in place.
 
     Uniform V = V_0 with W(0) = -H_0 (5.5a), uniform Omega = Omega_0 with surface torque
     T(0) = T_0; the bottom conditions then hold with V_L = V_0, Omega_L = Omega_0.
     """
-    steady_family(inv[0], inv[1], V_0, -H_0, *axial)
-    steady_family(inv[2], inv[3], Omega_0, T_0, *torsion)
+    steady_family(alpha_a, beta_a, V_0, -H_0, k_a, Z_a, c_a, dx_a)
+    steady_family(alpha_t, beta_t, Omega_0, T_0, k_t, Z_t, c_t, dx_t)
 
 
 # --- energy ----------------------------------------------------------------------------

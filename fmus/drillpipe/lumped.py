@@ -56,16 +56,3 @@ def midpoint_interval(h_prev, h):
     """Time from the previous step's midpoint to this one's, (h_prev + h)/2 (B.36); the
     first step (h_prev = 0) starts from the initial state: h/2."""
     return 0.5 * (h_prev + h)
-
-
-@njit(cache=True, inline="always")
-def lumped_pipe_step(c, h_prev, h, u, y):
-    """One step of the lumped pipe component over [t, t + h] (module doc): the twist y[4]
-    carried to this step's midpoint with u = (V_L, Omega_L, H_0, Omega_0) at t, then
-    y = (W_L, T_L, T_0, V_0, theta) there; c = (C_p, D, W_s), h_prev the last step."""
-    theta = lumped_pipe_twist_step(midpoint_interval(h_prev, h), y[4], u[3], u[1])
-    W_L, T_L = lumped_pipe_forces(c[0], c[1], c[2], u[2], theta, u[0])
-    y[0] = W_L
-    y[1] = T_L
-    y[2], y[3] = lumped_pipe_surface(T_L, u[0])
-    y[4] = theta

@@ -17,7 +17,8 @@ import numpy as np
 
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import warm_up
-from .lumped import lumped_pipe_forces, lumped_pipe_step, lumped_pipe_surface
+from .lumped import (lumped_pipe_forces, lumped_pipe_surface,
+                                   lumped_pipe_twist_step, midpoint_interval)
 from .lumped_params import LumpedPipeParams
 
 
@@ -28,17 +29,24 @@ class LumpedPipeComponent:
     outputs = ("W_L", "T_L", "T_0", "V_0", "theta")
 
     def __init__(self, params: dict):
-        p = build_params(LumpedPipeParams, params)
-        self.constants = np.array([p.C_p, p.D, p.W_s])
+        self.p = build_params(LumpedPipeParams, params)
+        self.theta = float(params["theta_init"])
         self.h_prev = 0.0
-        V_L, H_0 = params["V_init"], params["H_init"]
-        W_L, T_L = lumped_pipe_forces(p.C_p, p.D, p.W_s, H_0, params["theta_init"], V_L)
-        self.y = np.array([W_L, T_L, *lumped_pipe_surface(T_L, V_L), params["theta_init"]])
-        warm_up(self, 1e-3, np.array([V_L, 0.0, H_0, 0.0]))
+        self.y = np.empty(len(self.outputs))
+        self._forces(params["H_init"], params["V_init"])
+        warm_up(self, 1e-3, np.array([params["V_init"], 0.0, params["H_init"], 0.0]))
+
+    def _forces(self, H_0, V_L):
+        p = self.p
+        W_L, T_L = lumped_pipe_forces(p.C_p, p.D, p.W_s, H_0, self.theta, V_L)
+        self.y[:] = (W_L, T_L, *lumped_pipe_surface(T_L, V_L), self.theta)
 
     def step(self, t, h, u):
-        lumped_pipe_step(self.constants, self.h_prev, h, u, self.y)
+        V_L, Omega_L, H_0, Omega_0 = u.tolist()
+        self.theta = lumped_pipe_twist_step(midpoint_interval(self.h_prev, h), self.theta,
+                                            Omega_0, Omega_L)
         self.h_prev = h
+        self._forces(H_0, V_L)
         return True, ""
 
 

@@ -1,4 +1,4 @@
-"""Stepper of the drill-pipe wave PDEs: holds the invariants, calls kernels.pipe_steps."""
+"""Stepper of the drill-pipe wave PDEs: holds the invariants, calls kernels.pipe_step."""
 from __future__ import annotations
 
 import math
@@ -15,12 +15,12 @@ class NonFiniteStateError(FloatingPointError):
 
 
 class PipeStepper:
-    """Drill pipe of chapter 5 on a :class:`PipeGrid`, advanced by :func:`kernels.pipe_update`.
+    """Drill pipe of chapter 5 on a :class:`PipeGrid`, advanced by :func:`kernels.pipe_step`.
 
     The invariants alpha_a, beta_a (N_a + 1 nodes) and alpha_t, beta_t (N_t + 1 nodes) are
     allocated once.  Time is t = t0 + n dt from the step counter n.  The latest outputs
     W_L, T_L (to the BHA), T_0, V_0 (to the rig) and the incoming invariants at x = L are
-    the vector ``y`` (:func:`kernels.pipe_update`; also properties), valid from
+    the vector ``y`` (:func:`kernels.write_outputs`; also properties), valid from
     construction on.
     The constructor starts at rest; use :meth:`from_steady_state` or :meth:`from_state`.
     """
@@ -39,11 +39,10 @@ class PipeStepper:
         self.alpha_t = np.zeros(self.grid.N_t + 1)
         self.beta_t = np.zeros(self.grid.N_t + 1)
         g = self.grid
-        self.constants = np.array([g.C_a, g.C_t, g.dt, params.k_a, params.k_t, params.Z_a,
-                                   params.Z_t])   # layout kernels.C_A ...
+        self._constants = np.array([g.C_a, g.C_t, g.dt, params.k_a, params.k_t, params.Z_a,
+                                    params.Z_t])
         self.y = np.empty(6)
         self._u = np.empty(4)
-        self.invariants = (self.alpha_a, self.beta_a, self.alpha_t, self.beta_t)
         self._read_outputs()
 
     @classmethod
@@ -56,8 +55,8 @@ class PipeStepper:
         """
         s = cls(params, grid, t0)
         p, g = s.params, s.grid
-        kernels.steady_state(s.invariants, V_0, H_0, Omega_0, T_0, (p.k_a, p.Z_a, p.c_a, g.dx_a),
-                             (p.k_t, p.Z_t, p.c_t, g.dx_t))
+        kernels.steady_state(s.alpha_a, s.beta_a, s.alpha_t, s.beta_t, V_0, H_0, Omega_0, T_0,
+                             p.k_a, p.k_t, p.Z_a, p.Z_t, p.c_a, p.c_t, g.dx_a, g.dx_t)
         s._read_outputs()
         return s
 
@@ -101,7 +100,8 @@ class PipeStepper:
     def advance(self, u: np.ndarray, m: int) -> None:
         """m steps with the inputs u = (V_L, Omega_L, H_0, Omega_0) held
         (:func:`kernels.pipe_steps`); raises NonFiniteStateError as :meth:`step`."""
-        done = kernels.pipe_steps(m, self.invariants, u, self.constants, self.y)
+        done = kernels.pipe_steps(m, self.alpha_a, self.beta_a, self.alpha_t, self.beta_t, u,
+                                  self._constants, self.y)
         if done == m:
             self.n += m
             return
@@ -137,7 +137,8 @@ class PipeStepper:
         return self.y.item(3)
 
     def _read_outputs(self):
-        kernels.write_outputs(self.invariants, self.constants, self.y)
+        kernels.write_outputs(self.alpha_a, self.beta_a, self.alpha_t, self.beta_t,
+                              self.params.Z_a, self.params.Z_t, self.y)
 
     def _check_state(self):
         """Raise NonFiniteStateError naming the first non-finite invariant, node and time.

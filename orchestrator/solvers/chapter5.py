@@ -16,50 +16,44 @@ backwards (Omega_b < 0, which the thesis does not consider, Sec. 5.3.4.1) are re
 the run's metadata (``bounce_steps``, ``backward_steps``); a run with either is outside the
 validity of the rate-independent laws.
 
-Each step is the components' own per-step function (:func:`~drillcosim.fmus.drillpipe.kernels.pipe_update`,
-:func:`~drillcosim.fmus.bitrock.stepper.bitrock_step`, :func:`~drillcosim.fmus.bha_ast.moreau.bha_step`,
-which their FMUs' macro kernels loop over) on the arrays of the components' steppers, fed
-the others' output vectors, and the record is read from those vectors: this loop is the
-co-simulation at macro step dt, and the two agree bit for bit.
+The kernels are the components' own (:mod:`drillcosim.fmus.drillpipe.kernels`,
+:mod:`drillcosim.fmus.bitrock.transport`, :mod:`drillcosim.fmus.bitrock.stepper`, :mod:`drillcosim.fmus.bha_ast.kernels`),
+stepped on the arrays of the components' steppers, so this loop and the FMU
+co-simulation execute the same operations; at macro step = dt they agree to round-off.
 """
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from drillcosim.fmus.bha_ast.moreau import (STEP_BAD_INPUT, STEP_NOT_CONVERGED, STEP_OK,
-                                           bha_outputs, bha_step,
-                                           interface_omega)
-from drillcosim.fmus.bha_ast.slave import BHAComponent
+from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
 from drillcosim.fmus.bha_ast.stepper import BHAStepper
-from drillcosim.fmus.bitrock.slave import BitRockComponent
-from drillcosim.fmus.bitrock.stepper import BR_OK, BitRockStepper, bitrock_step
+from drillcosim.fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
+from drillcosim.fmus.bitrock.transport import transport_step
 from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError
-from drillcosim.fmus.drillpipe.kernels import pipe_update
-from drillcosim.fmus.drillpipe.slave import PipeComponent
+from drillcosim.fmus.drillpipe.kernels import pipe_step
 from drillcosim.fmus.drillpipe.stepper import PipeStepper
 from drillcosim.presets import SystemParams
 from drillcosim.cosim.records import RunResult
 from drillcosim.solvers.steady_state import SteadyState, steady_state
 
-# Recorded signals, named "component.variable" as the co-simulation records them, and the
-# component outputs they are read from (the components' own output vectors).
+# Recorded signals, named "component.variable" as the co-simulation records them.
 COLUMNS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.Phi_b",
            "bha.W_f", "bha.T_f", "bha.prox_iter", "bitrock.d", "bitrock.W_c", "bitrock.T_c",
            "bitrock.W_f_max", "bitrock.f_ratio", "bitrock.layer", "pipe.W_L", "pipe.T_L",
            "pipe.T_0", "pipe.V_0")
-_OUTPUTS = {"pipe": PipeComponent.outputs, "bitrock": BitRockComponent.outputs,
-            "bha": BHAComponent.outputs}
-_ORDER = ("pipe", "bitrock", "bha")   # the index of each component's y in the loop
-_SOURCES = np.array([(_ORDER.index(c), _OUTPUTS[c].index(v))
-                     for c, v in (name.split(".") for name in COLUMNS)], dtype=np.int64)
+_NCOL = len(COLUMNS)
 
-# Failure codes of the loop: the component that failed, its status in the second digit.
-PIPE_FAILED, BITROCK_FAILED, BHA_FAILED = 1, 2, 3
+# Failure codes of the loop and the component each one names.
+_STATUS = {1: ("bha_ast", "wear-flat prox (5.40) not converged"),
+           2: ("bha_ast", "non-finite BHA state"),
+           3: ("bitrock", "cut-surface step rejected (non-finite bit velocity)"),
+           4: ("drillpipe", "non-finite interface force or torque")}
 
 
 @dataclass
@@ -96,101 +90,117 @@ def initial_model(system: SystemParams, dV_b: float = 1e-4) -> DistributedModel:
     return DistributedModel(system, ss, pipe, bitrock, bha)
 
 
-@njit(cache=True, inline="always")
-def record_row(out, row, sources, py, by, hy):
-    """out[row, j] = output sources[j, 1] of the component sources[j, 0] (_ORDER)."""
-    for j in range(sources.shape[0]):
-        k, i = sources[j, 0], sources[j, 1]
-        out[row, j] = py[i] if k == 0 else (by[i] if k == 1 else hy[i])
+@njit(cache=True)
+def _record(out, row, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max, f_ratio, layer,
+            W_L, T_L, T_0, V_0):
+    i_b = 1 if ast else 0
+    out[row, 0] = u[i_b]
+    out[row, 1] = u[i_b + 1]
+    out[row, 2] = u[0]
+    out[row, 3] = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
+    out[row, 4] = q[i_b]
+    out[row, 5] = q[i_b + 1]
+    out[row, 6] = -lam[0]
+    out[row, 7] = -lam[1]
+    out[row, 8] = n_iter
+    out[row, 9] = d
+    out[row, 10] = W_c
+    out[row, 11] = T_c
+    out[row, 12] = W_f_max
+    out[row, 13] = f_ratio
+    out[row, 14] = layer
+    out[row, 15] = W_L
+    out[row, 16] = T_L
+    out[row, 17] = T_0
+    out[row, 18] = V_0
 
 
 @njit(cache=True)
-def drill_string_steps(n_steps, every, rig, pipe, bitrock, bha, out, sources):
-    """The loop of the module doc, one step of each component per dt in the exchange order,
-    each fed the others' outputs.  rig = (dt, H_0, Omega_0); pipe = (inv, c, y), bitrock
-    = (st, law, y), bha = (K, S, y), the components' kernel arguments.  Records a row every
-    ``every`` steps.  Returns (failure code * 10 + the component's status, steps done,
-    steps that ended with the bit turning backwards)."""
-    dt, H_0, Omega_0 = rig
-    (a_a, b_a, a_t, b_t), pc, py = pipe
-    (upsilon, ring_t, ring_phi, ring_u, idx, dout), law, by = bitrock
-    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
-    (hc, Minv, G), (q, u, lam, saved, gam, used), hy = bha
-    record_row(out, 0, sources, py, by, hy)
+def _run(n_steps, every, dt, H_0, Omega_0,
+         alpha_a, beta_a, alpha_t, beta_t, C_a, C_t, k_a, k_t, Z_a, Z_t, W_L, T_L, T_0, V_0,
+         upsilon, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
+         ast, M, I, D_phi, W_g, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol,
+         max_iter, q, u, lam, out):
+    """The loop of the module doc; returns (status, steps done, bounce steps, backward steps)."""
+    i_b = 1 if ast else 0
+    n_theta = upsilon.shape[0] - 1
+    d = n * upsilon[n_theta]
+    W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
+        q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab)
+    _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
+            W_L, T_L, T_0, V_0)
+    bounce = 0
     backward = 0
-    i_b = q.shape[0] - 2
-    sweeps, n_iter = 0, 0
     for k in range(n_steps):
-        # the BHA's outputs the others take, read from its state (bha_outputs writes all of
-        # them where a row is recorded: a division less per step)
-        V_b, Omega_b = u[i_b], u[i_b + 1]
-        if not pipe_update(a_a, b_a, a_t, b_t, (u[0], interface_omega(hc, u), H_0, Omega_0),
-                           pc, py):
-            return PIPE_FAILED * 10, k, backward
-        status = bitrock_step(True, dt, 0.0, (q[i_b], q[i_b + 1], V_b, Omega_b), upsilon,
-                              ring_t, ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
-                              thz_tab, thx_tab, by)
-        if status != BR_OK:
-            return BITROCK_FAILED * 10 + status, k, backward
-        status, sweeps, n_iter = bha_step(False, dt, hc, Minv, G, q, u, lam, saved, gam,
-                                          used, (py[0], py[1], by[0], by[1], by[2], by[3]))
-        if status != STEP_OK:
-            return BHA_FAILED * 10 + status, k, backward
+        V_L = u[0]
+        Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
+        W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
+                                       Omega_0, C_a, C_t, dt, k_a, k_t, Z_a, Z_t)
+        if not (math.isfinite(W_L) and math.isfinite(T_L)):
+            return 4, k, bounce, backward
+        if transport_step(upsilon, u[i_b], u[i_b + 1], dt, n) < 0:
+            return 3, k, bounce, backward
+        d = n * upsilon[n_theta]
+        bounce += in_bounce(d)
+        W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
+            q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
+            thx_tab)
+        if ast:
+            n_iter, ok = ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L,
+                                  T_L, W_c, T_c, W_f_max, f_ratio, tol, max_iter, q, u, lam)
+        else:
+            n_iter, ok = bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
+                                 tol, max_iter, q, u, lam)
+        if not ok:
+            return 1, k, bounce, backward
+        if not (math.isfinite(u[0]) and math.isfinite(u[1]) and math.isfinite(u[-1])):
+            return 2, k, bounce, backward
         backward += u[i_b + 1] < 0.0
         if (k + 1) % every == 0:
-            bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
-            record_row(out, (k + 1) // every, sources, py, by, hy)
-    bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
-    return 0, n_steps, backward
+            _record(out, (k + 1) // every, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max,
+                    f_ratio, layer, W_L, T_L, T_0, V_0)
+    return 0, n_steps, bounce, backward
 
 
 def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None) -> RunResult:
     """Run the monolithic loop from the model's state to t_end, recording every dt_out.
 
-    The steppers' arrays (the pipe's invariants, the cut surface, the BHA state and the
-    output vectors) are the loop's state and advance in place; their time counters do not.
-    A failed step stops the run: the result has status "failed", a message naming the
+    The model's steppers are advanced in place (their arrays are the loop's state).  A
+    failed step stops the run: the result has status "failed", a message naming the
     component, the time and the cause, and the rows recorded up to the failure.
     """
     pipe, br, bha, sysp = model.pipe, model.bitrock, model.bha, model.system
     dt = model.dt
     n_steps = whole_steps("t_end", t_end, dt)
     every = 1 if dt_out is None else whole_steps("dt_out", dt_out, dt)
-    out = np.full((n_steps // every + 1, len(COLUMNS)), np.nan)
-    rig = (dt, sysp.rig.H_0, sysp.rig.Omega_0)
-    bounce_0 = br.n_bounce_steps
+    out = np.full((n_steps // every + 1, _NCOL), np.nan)
+    p, g, bp = sysp.pipe, pipe.grid, bha.params
+    c, f, tab = br.consts, br.formation, br.table
+    ast = bha.ast
+    Minv = bha.Minv if ast else np.zeros((3, 3))
     t0 = _time.perf_counter()
-    code, done, backward = drill_string_steps(
-        n_steps, every, rig, (pipe.invariants, pipe.constants, pipe.y),
-        br.kernel_args(dt), bha.kernel_args(dt), out, _SOURCES)
+    status, done, bounce, backward = _run(
+        n_steps, every, dt, sysp.rig.H_0, sysp.rig.Omega_0,
+        pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, g.C_a, g.C_t, p.k_a, p.k_t,
+        p.Z_a, p.Z_t, pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0,
+        br.cut.upsilon, f.L, f.eps, f.sigma, f.mu, br.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
+        tab.u_tab, tab.thz_tab, tab.thx_tab,
+        ast, bp.M, bp.I, bp.D_phi, bp.M * bp.g, Minv, bp.alpha, bp.K_b, bp.D_b, bp.D_phi_a,
+        bp.D_phi_b, bp.M_a * bp.g, bp.M_b * bp.g, bp.prox_tol, bp.prox_max_iter,
+        bha.q, bha.u, bha.lam, out)
     wall = _time.perf_counter() - t0
     rows = done // every + 1
     time = np.arange(rows) * (every * dt)
     values = {name: out[:rows, j].copy() for j, name in enumerate(COLUMNS)}
-    g = pipe.grid
-    meta = dict(solver="monolithic", model=bha.params.model, dt=dt, dt_out=every * dt,
-                t_end=t_end, N_a=g.N_a, N_t=g.N_t, C_a=g.C_a, C_t=g.C_t,
-                n_theta=sysp.bitrock.n_theta, bounce_steps=br.n_bounce_steps - bounce_0,
-                backward_steps=int(backward), steps=int(done))
-    if code == 0:
+    meta = dict(solver="monolithic", model=bp.model, dt=dt, dt_out=every * dt, t_end=t_end,
+                N_a=g.N_a, N_t=g.N_t, C_a=g.C_a, C_t=g.C_t, n_theta=sysp.bitrock.n_theta,
+                bounce_steps=int(bounce), backward_steps=int(backward), steps=int(done))
+    if status == 0:
         return RunResult(time, values, metadata=meta, timing=dict(total=wall))
-    message = f"{_failure(code, model, done)}; results kept up to t = {time[-1]:.6g} s"
+    component, cause = _STATUS[status]
+    t_fail = (done + 1) * dt
+    state = ", ".join(f"{k} = {v!r}" for k, v in zip(("U", "V"), (bha.q.tolist(), bha.u.tolist())))
+    message = (f"{component} at t = {t_fail:.6g} s: {cause}; BHA state {state}; "
+               f"results kept up to t = {time[-1]:.6g} s")
     return RunResult(time, values, status="failed", message=message, metadata=meta,
                      timing=dict(total=wall))
-
-
-def _failure(code: int, model: DistributedModel, done: int) -> str:
-    """The cause of a failed step ``done + 1``: component, time, what failed, BHA state."""
-    dt, bha = model.dt, model.bha
-    t_fail = (done + 1) * dt
-    component, status = divmod(code, 10)
-    state = f"BHA state U = {bha.q.tolist()!r}, V = {bha.u.tolist()!r}"
-    if component == PIPE_FAILED:
-        return f"drillpipe at t = {t_fail:.6g} s: non-finite outputs {model.pipe.y[:4].tolist()}; {state}"
-    if component == BITROCK_FAILED:
-        V_b, Omega_b, U_b, Phi_b = bha.y[2:6].tolist()
-        return f"{model.bitrock.failure(status, dt, (V_b, Omega_b, U_b, Phi_b), t_fail)}; {state}"
-    cause = ("wear-flat prox (5.40) not converged" if status == STEP_NOT_CONVERGED else
-             "invalid input (non-finite force)" if status == STEP_BAD_INPUT else
-             "non-finite BHA state")
-    return f"bha_ast at t = {t_fail:.6g} s: {cause}; {state}"

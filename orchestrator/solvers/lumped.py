@@ -47,17 +47,17 @@ import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
-from drillcosim.fmus.bha_ast.moreau import STEP_NOT_CONVERGED, STEP_OK, bha_outputs, bha_step
-from drillcosim.fmus.bha_ast.spatial import disc_radii
-from drillcosim.fmus.bha_ast.stepper import BHAStepper
+from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
+from drillcosim.fmus.bha_ast.spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
+                                  lumped_matrices)
+from drillcosim.fmus.bitrock.delay import delay_init, delay_step
 from drillcosim.fmus.bitrock.formation import Formation
 from drillcosim.fmus.bitrock.laws import bit_constants
-from drillcosim.fmus.bitrock.stepper import (BACKWARD_MODES, BR_BACKWARD, BR_BAD_KINEMATICS,
-                                             BR_HISTORY_SHORT, BitRockStepper, bitrock_step,
-                                             in_bounce)
+from drillcosim.fmus.bitrock.profile import profile_for
+from drillcosim.fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law, in_bounce
 from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
-from drillcosim.fmus.drillpipe.lumped import lumped_pipe_step
+from drillcosim.fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
 from drillcosim.analysis.dimensionless import table_2_1, table_b_1
 from drillcosim.presets import SystemParams
 
@@ -83,120 +83,144 @@ CHANNELS = ("t", "U_b", "V_b", "Phi_b", "Omega_b", "U", "V", "Phi", "Omega",
             "d_n", "t_n", "lag", "k", "Z_b", "W_L", "T_L", "sweeps",
             "int_V_b", "int_T_c", "int_T_f", "int_W_c", "int_W_f", "int_d", "int_P_f",
             "int_T_T", "int_W_fT")
+_C = {name: i for i, name in enumerate(CHANNELS)}
 
 # Per-layer sums over the steps spent with the bit's lowest point in layer k (column j):
 LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", "t_enter")
 
 
-# Where the channels after "t" are read: (vector, index) with the vectors the pipe's,
-# the bit-rock's and the BHA's outputs (their FMUs' output order) and the delay's
-# [t_n, d_n, lag] (:func:`drillcosim.fmus.bitrock.delay.delay_step`).
-_PIPE, _BITROCK, _BHA, _DELAY = range(4)
-_SOURCES = np.array([
-    (_BHA, 4), (_BHA, 2), (_BHA, 5), (_BHA, 3), (_BHA, 6), (_BHA, 0), (_BHA, 7), (_BHA, 1),
-    (_BITROCK, 0), (_BITROCK, 1), (_BHA, 8), (_BHA, 9), (_BITROCK, 2), (_BITROCK, 3),
-    (_BHA, 10), (_BHA, 11), (_BHA, 12), (_BHA, 13), (_DELAY, 1), (_DELAY, 0), (_DELAY, 2),
-    (_BITROCK, 8), (_BITROCK, 9), (_PIPE, 0), (_PIPE, 1), (_BHA, 14)], dtype=np.int64)
-_N_SUMS = 9
-
-
-@njit(cache=True, inline="always")
-def _integrate(acc, sums, s, rig, d_n, by, hy, before):
-    """Add step s to the running integrals (sums, CHANNELS int_*) and to the per-layer sums
-    (acc, LAYER_SUMS) of the layer k* = by[8]: the step's contact forces (hy, by), the bit
-    velocities before = (V_b, Omega_b) at its start and hy at its end, the depth of cut per
-    blade d_n.  rig as :func:`lumped_string_steps`."""
-    dt, n, R = rig[0], rig[3], rig[4]
-    ast = rig[5] != 0.0
-    W_f = hy[8]
-    T_f = hy[9]
-    T_c = by[1]
-    W_c = by[0]
-    V_b_mean = 0.5 * (before[0] + hy[2])
-    T_T = -R * (hy[11] + hy[13])       # stabilizer torque magnitude
-    # axial reaction of the contacts on the bit: wear-flat + the stabilizer acting on
-    # U_b (BM: the stabilizer, AST: the one below the tool), W_f + lambda_Tba (2.3.1)
-    W_fT = W_f - (hy[12] if ast else hy[10])
-    P_f = T_f * hy[3]
-    kk = int(by[8]) - 1
-    if acc[kk, 0] == 0.0:
-        acc[kk, 9] = s * dt
-    acc[kk, 0] += dt
-    acc[kk, 1] += dt * V_b_mean
-    acc[kk, 2] += dt * T_c
-    acc[kk, 3] += dt * T_f
-    acc[kk, 4] += dt * W_c
-    acc[kk, 5] += dt * W_f
-    acc[kk, 6] += dt * n * d_n
-    acc[kk, 7] += dt * P_f
-    acc[kk, 8] += dt * 0.5 * (before[1] + hy[3])
-    sums[0] += dt * V_b_mean
-    sums[1] += dt * T_c
-    sums[2] += dt * T_f
-    sums[3] += dt * W_c
-    sums[4] += dt * W_f
-    sums[5] += dt * n * d_n
-    sums[6] += dt * P_f
-    sums[7] += dt * T_T
-    sums[8] += dt * W_fT
-
-
-@njit(cache=True, inline="always")
-def _record(rec, r, t, py, by, hy, dout, sums):
-    """Column r of rec: the time, the channels of _SOURCES, the running integrals."""
-    rec[0, r] = t
-    for i in range(_SOURCES.shape[0]):
-        k, j = _SOURCES[i, 0], _SOURCES[i, 1]
-        rec[1 + i, r] = (py[j] if k == _PIPE else by[j] if k == _BITROCK else
-                         hy[j] if k == _BHA else dout[j])
-    for j in range(_N_SUMS):
-        rec[1 + _SOURCES.shape[0] + j, r] = sums[j]
-
-
-@njit(cache=True, inline="always")
-def _bitrock_stop(status, d):
-    """The run's status after the bit-rock step (module doc): OK or why the run stops."""
-    if status == BR_HISTORY_SHORT:
-        return DELAY_SHORT
-    if status == BR_BAD_KINEMATICS:
-        return NON_FINITE
-    if in_bounce(d):
-        return BIT_BOUNCE
-    if status == BR_BACKWARD:
-        return BACKWARD
-    return OK
-
-
 @njit(cache=True)
-def lumped_string_steps(n_steps, stride, rig, pipe, bitrock, bha, rec, acc):
-    """Algorithm B.1 (module doc): per step the bit-rock, pipe and BHA components' own step
-    functions in turn, each fed the others' output vectors; then the integrals, and every
-    ``stride`` steps a record column.  rig = (dt, H_0, Omega_0, n, R, ast); pipe = (c, y),
-    bitrock = (st, law, y), bha = (K, S, y), the components' kernel arguments.  Returns
-    (status, steps done)."""
-    dt, H_0, Omega_0 = rig[0], rig[1], rig[2]
-    pc, py = pipe
-    (upsilon, ring_t, ring_phi, ring_u, idx, dout), law, by = bitrock
-    c, L, eps, sigma, mu, u_tab, thz_tab, thx_tab = law
-    (hc, Minv, G), (q, u, lam, saved, gam, used), hy = bha
-    sums = np.zeros(_N_SUMS)
+def _run(ast, no_cut, n_steps, dt, stride,
+         C_p, D, W_up, H_0, Omega_0, theta,
+         Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, rho_1, rho_2, R, tol, max_iter,
+         max_sweeps,
+         L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
+         blade_angle, ring_t, ring_phi, ring_u, idx, dout,
+         q, u, lam, H, gam, rec, acc, stop):
+    """Algorithm B.1 in SI units; see the module docstring.  Returns (status, steps done)."""
+    nd = q.shape[0]
+    ib = nd - 2            # index of U_b in q (BM 0, AST 1)
+    sums = np.zeros(9)     # running integrals of V_b, T_c, T_f, W_c, W_f, d, P_f, T_T, W_fT
     for s in range(n_steps):
-        before = (hy[2], hy[3])
-        status = bitrock_step(False, dt, (s + 0.5) * dt, (hy[4], hy[5], hy[2], hy[3]), upsilon,
-                              ring_t, ring_phi, ring_u, idx, dout, c, L, eps, sigma, mu, u_tab,
-                              thz_tab, thx_tab, by)
-        stop = _bitrock_stop(status, by[4])
-        if stop != OK:
-            return stop, s
-        lumped_pipe_step(pc, 0.0 if s == 0 else dt, dt, (hy[0], hy[1], H_0, Omega_0), py)
-        status, sweeps, n_iter = bha_step(True, dt, hc, Minv, G, q, u, lam, saved, gam,
-                                          used, (py[0], py[1], by[0], by[1], by[2], by[3]))
-        if status != STEP_OK:
-            return (PROX_FAILED if status == STEP_NOT_CONVERGED else NON_FINITE), s
-        bha_outputs(hc, q, u, lam, sweeps, n_iter, hy)
-        _integrate(acc, sums, s, rig, dout[1], by, hy, before)
+        t_M = (s + 0.5) * dt
+        U_b_M = q[ib] + 0.5 * dt * u[ib]
+        Phi_b_M = q[nd - 1] + 0.5 * dt * u[nd - 1]
+        code = delay_step(t_M, Phi_b_M, U_b_M, blade_angle, ring_t, ring_phi, ring_u, idx, dout)
+        status = OK
+        if code == 1:
+            status = DELAY_SHORT
+        elif code == 2:
+            status = NON_FINITE
+        elif in_bounce(n * dout[1]):
+            status = BIT_BOUNCE
+        elif behind_cut_front(dout[2]) and not no_cut:
+            status = BACKWARD
+        if status != OK:
+            stop[0] = t_M
+            stop[1] = U_b_M
+            stop[2] = u[ib]
+            stop[3] = Phi_b_M
+            stop[4] = u[nd - 1]
+            stop[5] = dout[1]
+            stop[6] = dout[0]
+            return status, s
+        d_n = dout[1]
+        W_c, T_c, W_f_max, f_ratio, k, Z_b = delay_law(
+            U_b_M, n * d_n, dout[2], no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
+            u_tab, thz_tab, thx_tab)
+        Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
+        theta = lumped_pipe_twist_step(midpoint_interval(0.0 if s == 0 else dt, dt), theta,
+                                       Omega_0, Omega_L)
+        W_L, T_L = lumped_pipe_forces(C_p, D, W_up, H_0, theta, u[0])
+        V_b_B = u[ib]
+        Om_b_B = u[nd - 1]
+        if ast:
+            sweeps, ok = ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b,
+                                         W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
+                                         rho_2, tol, max_iter, max_sweeps, q, u, lam, H, gam)
+        else:
+            sweeps, ok = bm_lumped_step(dt, Minv, Wc, G, D_phi_a + D_phi_b, W_L, T_L, W_c, T_c,
+                                        W_f_max, f_ratio, rho_1, tol, max_iter, max_sweeps, q, u,
+                                        lam, H, gam)
+        finite = True
+        for i in range(nd):
+            finite = finite and np.isfinite(q[i]) and np.isfinite(u[i])
+        if not ok or not finite:
+            stop[0] = t_M
+            stop[1] = q[ib]
+            stop[2] = u[ib]
+            stop[3] = q[nd - 1]
+            stop[4] = u[nd - 1]
+            stop[5] = d_n
+            stop[6] = dout[0]
+            return (PROX_FAILED if not ok else NON_FINITE), s
+        # contact forces of the step
+        W_f = -lam[0]
+        T_f = -lam[1]
+        V_b_mean = 0.5 * (V_b_B + u[ib])
+        T_T = -R * (lam[3] + (lam[5] if ast else 0.0))   # stabilizer torque magnitude
+        # axial reaction of the contacts on the bit: wear-flat + the stabilizer acting on
+        # U_b (BM: the stabilizer, AST: the one below the tool), W_f + lambda_Tba (2.3.1)
+        W_fT = W_f - (lam[4] if ast else lam[2])
+        P_f = T_f * u[nd - 1]
+        kk = k - 1
+        if acc[kk, 0] == 0.0:
+            acc[kk, 9] = s * dt
+        acc[kk, 0] += dt
+        acc[kk, 1] += dt * V_b_mean
+        acc[kk, 2] += dt * T_c
+        acc[kk, 3] += dt * T_f
+        acc[kk, 4] += dt * W_c
+        acc[kk, 5] += dt * W_f
+        acc[kk, 6] += dt * n * d_n
+        acc[kk, 7] += dt * P_f
+        acc[kk, 8] += dt * 0.5 * (Om_b_B + u[nd - 1])
+        sums[0] += dt * V_b_mean
+        sums[1] += dt * T_c
+        sums[2] += dt * T_f
+        sums[3] += dt * W_c
+        sums[4] += dt * W_f
+        sums[5] += dt * n * d_n
+        sums[6] += dt * P_f
+        sums[7] += dt * T_T
+        sums[8] += dt * W_fT
         if (s + 1) % stride == 0:
-            _record(rec, (s + 1) // stride, (s + 1) * dt, py, by, hy, dout, sums)
+            r = (s + 1) // stride
+            rec[0, r] = (s + 1) * dt
+            rec[1, r] = q[ib]
+            rec[2, r] = u[ib]
+            rec[3, r] = q[nd - 1]
+            rec[4, r] = u[nd - 1]
+            if ast:
+                rec[5, r] = q[0]
+                rec[6, r] = u[0]
+                rec[7, r] = q[2] + (q[0] - q[1]) / alpha
+                rec[8, r] = u[2] + (u[0] - u[1]) / alpha
+            else:
+                rec[5, r] = q[0]
+                rec[6, r] = u[0]
+                rec[7, r] = q[1]
+                rec[8, r] = u[1]
+            rec[9, r] = W_c
+            rec[10, r] = T_c
+            rec[11, r] = W_f
+            rec[12, r] = T_f
+            rec[13, r] = W_f_max
+            rec[14, r] = f_ratio
+            rec[15, r] = lam[2]
+            rec[16, r] = lam[3]
+            rec[17, r] = lam[4] if ast else 0.0
+            rec[18, r] = lam[5] if ast else 0.0
+            rec[19, r] = d_n
+            rec[20, r] = dout[0]
+            rec[21, r] = dout[2]
+            rec[22, r] = k
+            rec[23, r] = Z_b
+            rec[24, r] = W_L
+            rec[25, r] = T_L
+            rec[26, r] = sweeps
+            for j in range(9):
+                rec[27 + j, r] = sums[j]
     return OK, n_steps
 
 
@@ -398,45 +422,56 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     check_range("U_b_start", U_b_start)
     check_choice("backward", backward, BACKWARD_MODES)
     nom = nominal_state(s)
-    bit, bha, rig = s.bitrock.bit, s.bha, s.rig
+    bit, bha = s.bitrock.bit, s.bha
+    c = bit_constants(bit)
+    profile = profile_for(bit)
+    tab = profile.table()
+    form = Formation.from_params(s.bitrock).arrays()
     ast = bha.model == "AST"
+    R = s.stabilizer.R
+    rho_1, rho_2 = disc_radii(bha.model, s.stabilizer, bha.g)
     W_up, W_bs = weights(s)
     groups = table_2_1(s) if len(s.bitrock.layers) == 1 else table_b_1(s)
+    L_star, t_star = groups["L_star"], groups["t_star"]
+
+    Minv, Wc, G = lumped_matrices(bha, R, dt)
     init = initial_state(s, nom, perturbation, U_b_start)
-    q, u, lam = init.q, init.u, init.lam
-    br = BitRockStepper(s.bitrock, nom.V_0, rig.Omega_0, U_0=U_b_start, backward=backward,
-                        capacity=capacity)
-    st = BHAStepper(bha, U_b=q[-2], Phi_b=q[-1], V_b=u[-2], Omega_b=u[-1],
-                    U_L=q[0] if ast else None, V_L=u[0] if ast else None, W_f=-lam[0],
-                    T_f=-lam[1], lam_T=lam[2:], weights=(0.0, W_bs), stabilizer=s.stabilizer)
-    W_L0, T_L0 = W_up - rig.H_0 - s.pipe.D * nom.V_0, init.theta * s.pipe.C_p
-    pipe = (np.array([s.pipe.C_p, s.pipe.D, W_up]),
-            np.array([W_L0, T_L0, T_L0, float(u[0]), init.theta]))
+    q, u, lam, theta_0 = init.q.copy(), init.u.copy(), init.lam.copy(), init.theta
+    H = np.empty(q.shape[0])
+    Phi_L0 = ast_phi_L(bha.alpha, q[0], q[1], q[2]) if ast else q[1]
+    gam = np.empty(Wc.shape[1])
+    ring = [np.empty(int(capacity)) for _ in range(3)]
+    idx = np.zeros(3, dtype=np.int64)
+    dout = np.empty(3)
+    blade = 2.0 * math.pi / bit.n
+    delay_init(0.0, 0.0, U_b_start, s.rig.Omega_0, nom.V_0, blade, *ring, idx, dout)
 
     n_steps = whole_steps("t_end", t_end, dt)
+    n_rec = n_steps // stride
     # channel-major, so that each recorded channel is a contiguous row of rec (returned as
     # views); the kernel writes every column up to the last step it completes
-    rec = np.empty((len(CHANNELS), n_steps // stride + 1))
+    rec = np.empty((len(CHANNELS), n_rec + 1))
     rec[:, 0] = 0.0
-    y = st.y
-    rec[:9, 0] = (0.0, y[4], y[2], y[5], y[3], y[6], y[0], y[7], y[1])
+    rec[:9, 0] = (0.0, q[-2], u[-2], q[-1], u[-1], q[0], u[0], Phi_L0, s.rig.Omega_0)
     rec[9:27, 0] = (nom.W_c0, nom.T_c0, nom.W_f0, nom.T_f0, nom.W_f0, nom.T_f0 / nom.W_f0,
-                    *nom.lambda_T0, nom.d_n0, nom.t_n0, 0.0, 1, bit.b, W_L0, T_L0, 0)
-    acc = np.zeros((len(s.bitrock.layers), len(LAYER_SUMS)))
-    rig_args = (dt, rig.H_0, rig.Omega_0, br.consts.n, s.stabilizer.R, float(ast))
-    status, done = lumped_string_steps(n_steps, stride, rig_args, pipe, br.kernel_args(dt),
-                                       st.kernel_args(dt), rec, acc)
+                    *nom.lambda_T0, nom.d_n0, nom.t_n0, 0.0, 1, bit.b,
+                    W_up - s.rig.H_0 - s.pipe.D * nom.V_0, theta_0 * s.pipe.C_p, 0)
+    acc = np.zeros((len(form.eps), len(LAYER_SUMS)))
+    stop = np.zeros(7)
+    status, done = _run(
+        ast, backward == "no_cut", n_steps, dt, stride,
+        s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, theta_0,
+        Minv, Wc, G, bha.alpha, bha.K_b, bha.D_b, bha.D_phi_a, bha.D_phi_b, W_bs, rho_1, rho_2,
+        R, bha.prox_tol, bha.prox_max_iter, MAX_SWEEPS,
+        form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab,
+        blade, *ring, idx, dout, q, u, lam, H, gam, rec, acc, stop)
     kept = done // stride + 1
     record = {name: rec[i, :kept] for i, name in enumerate(CHANNELS)}
     if status == OK:
         message = f"{_STATUS_TEXT[OK]}: {n_steps} steps of {dt:g} s"
     else:
-        h = 0.5 * dt
-        t_n, d_n = br.state[5][:2]
-        message = (f"stopped at t = {(done + 0.5) * dt:.6g} s: {_STATUS_TEXT[status]}; U_b = "
-                   f"{y[4] + h * y[2]:.6g} m, V_b = {y[2]:.6g} m/s, Phi_b = {y[5] + h * y[3]:.6g} "
-                   f"rad, Omega_b = {y[3]:.6g} rad/s, d_n = {d_n:.6g} m, t_n = {t_n:.6g} s "
-                   f"(the bit at the step's midpoint)")
-    form = Formation.from_params(s.bitrock)
-    return LumpedResult(s, dt, record, int(status), message, nom, acc, form.interfaces,
-                        U_b_start, groups["L_star"], groups["t_star"], groups, backward)
+        message = (f"stopped at t = {stop[0]:.6g} s: {_STATUS_TEXT[status]}; U_b = {stop[1]:.6g} m, "
+                   f"V_b = {stop[2]:.6g} m/s, Phi_b = {stop[3]:.6g} rad, Omega_b = {stop[4]:.6g} "
+                   f"rad/s, d_n = {stop[5]:.6g} m, t_n = {stop[6]:.6g} s")
+    return LumpedResult(s, dt, record, int(status), message, nom, acc, form.L.copy(), U_b_start,
+                        L_star, t_star, groups, backward)

@@ -1,50 +1,15 @@
-"""Moreau-midpoint BHA step (5.36-5.39) and its kernels: parity, mass matrix, constraint,
-convergence."""
+"""Moreau-midpoint BHA kernels (5.36-5.39): parity, mass matrix, constraint, convergence."""
 import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from drillcosim.fmus.bha_ast import kernels, moreau
+from drillcosim.fmus.bha_ast import kernels
 from drillcosim.fmus.bha_ast.params import BHAParams
 
 EPS = np.finfo(float).eps
 P = BHAParams()
 W_F_MAX, F_RATIO = 93.312e3, 0.0337
 
-
-
-def ast_step(dt, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, W_L, T_L, W_c, T_c,
-             W_f_max, f_ratio, tol, max_iter, q, u, lam, fn=moreau.ast_step):
-    """moreau.ast_step with its constants packed from scalars, no stabilizer; lam holds
-    the two wear-flat multipliers.  Returns (iterations, converged)."""
-    c = np.zeros(moreau.N_CONSTANTS)
-    c[[moreau.ALPHA, moreau.K_B, moreau.D_B, moreau.D_PHI_A, moreau.D_PHI_B, moreau.W_A,
-       moreau.W_B, moreau.TOL, moreau.MAX_ITER, moreau.SWEEPS]] = (
-        alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol, max_iter, 1)
-    G = np.zeros((6, 6))
-    G[:2, :2] = dt * Minv[1:, 1:]
-    lam6 = np.zeros(6)
-    lam6[:2] = lam
-    _, n_iter, ok = fn(False, dt, c, Minv, G, (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam6,
-                       np.empty(6))
-    lam[:] = lam6[:2]
-    return n_iter, ok
-
-
-def bm_step(dt, M, I, D_phi, W_g, W_L, T_L, W_c, T_c, W_f_max, f_ratio, tol, max_iter, q, u,
-            lam, fn=moreau.bm_step):
-    """moreau.bm_step with its constants packed from scalars, as :func:`ast_step` (chapter 5's
-    rounding)."""
-    c = np.zeros(moreau.N_CONSTANTS)
-    c[[moreau.M, moreau.I, moreau.D_PHI, moreau.W_A, moreau.TOL, moreau.MAX_ITER,
-       moreau.SWEEPS]] = M, I, D_phi, W_g, tol, max_iter, 1
-    lam4 = np.zeros(4)
-    lam4[:2] = lam
-    Minv = np.diag([1.0 / M, 1.0 / I, 0.0])
-    _, n_iter, ok = fn(False, dt, c, Minv, moreau.bm_delassus(dt, M, I, 0.0),
-                       (W_L, T_L, W_c, T_c, W_f_max, f_ratio), q, u, lam4, np.empty(4))
-    lam[:] = lam4[:2]
-    return n_iter, ok
 
 def inverse_mass(p=P):
     Minv = np.empty((3, 3))
@@ -103,15 +68,14 @@ def test_parity_with_python_twins():
         u0 = rng.normal(size=3) * [0.01, 0.01, 2.0] * rng.integers(0, 2)
         q0 = rng.normal(size=3) * [0.1, 0.1, 10.0]
         outs = []
-        for fn in (moreau.ast_step, moreau.ast_step.py_func):
+        for fn in (kernels.ast_step, kernels.ast_step.py_func):
             q, u, lam = q0.copy(), u0.copy(), np.array([-0.3 * W_F_MAX, 0.0])
-            r = ast_step(*ast_args(1e-3, W_L, T_L, W_c, T_c, max_iter=max_iter), q, u, lam,
-                         fn=fn)
+            r = fn(*ast_args(1e-3, W_L, T_L, W_c, T_c, max_iter=max_iter), q, u, lam)
             outs.append((q, u, lam, r))
-        for fn in (moreau.bm_step, moreau.bm_step.py_func):
+        for fn in (kernels.bm_step, kernels.bm_step.py_func):
             q, u, lam = q0[1:].copy(), u0[1:].copy(), np.zeros(2)
-            r = bm_step(1e-3, P.M, P.I, P.D_phi, P.M * P.g, W_L, T_L, W_c, T_c, W_F_MAX,
-                        F_RATIO, 1e-12, max_iter, q, u, lam, fn=fn)
+            r = fn(1e-3, P.M, P.I, P.D_phi, P.M * P.g, W_L, T_L, W_c, T_c, W_F_MAX, F_RATIO,
+                   1e-12, max_iter, q, u, lam)
             outs.append((q, u, lam, r))
         for a, b in (outs[0:2], outs[2:4]):
             assert tuple(a[3]) == tuple(b[3])
@@ -146,7 +110,7 @@ def test_ast_step_is_the_constrained_moreau_step():
         dt = 1e-3
         qM = q + 0.5 * dt * u
         uB = u.copy()
-        n, ok = ast_step(*ast_args(dt, W_L, T_L, 3e4, 2e3), q, u, lam)
+        n, ok = kernels.ast_step(*ast_args(dt, W_L, T_L, 3e4, 2e3), q, u, lam)
         assert ok
         expected = uB + dt * constrained_acceleration(qM, uB, lam, W_L, T_L, 3e4, 2e3)
         free = uB + dt * constrained_acceleration(qM, uB, np.zeros(2), W_L, T_L, 3e4, 2e3)
@@ -169,7 +133,7 @@ def test_ast_constraint_and_interface_angle_over_stick_slip():
     for k in range(n_steps):
         args[10] = 3e3 * np.sin(2 * np.pi * k * dt)
         Om_B = kernels.ast_omega_L(P.alpha, *u)
-        n, ok = ast_step(*args, q, u, lam)
+        n, ok = kernels.ast_step(*args, q, u, lam)
         assert ok
         Phi_L += 0.5 * dt * (Om_B + kernels.ast_omega_L(P.alpha, *u))
         stuck += abs(u[2]) < 1e-12
@@ -205,7 +169,7 @@ def test_moreau_midpoint_converges_first_order_in_full_slip():
         q, u, lam_k = q0.copy(), u0.copy(), lam.copy()
         args = ast_args(T / n, W_L, T_L, W_c, T_c)
         for _ in range(n):
-            assert ast_step(*args, q, u, lam_k)[1]
+            assert kernels.ast_step(*args, q, u, lam_k)[1]
         assert np.array_equal(lam_k, lam)  # slip kept
         errors.append(np.max(np.abs(np.concatenate([q, u]) - exact) / (np.abs(exact) + 1e-3)))
     slope = np.polyfit(np.log(T / np.array(steps)), np.log(errors), 1)[0]

@@ -6,7 +6,6 @@ import pytest
 
 from drillcosim.fmus.bha_ast import kernels
 from drillcosim.fmus.bha_ast.params import BHAParams
-from test_bha_kernels import bm_step   # the packed step called with scalars
 
 EPS = np.finfo(float).eps
 TOL = 1e-12  # prox tolerance used throughout (BHAParams default)
@@ -17,12 +16,11 @@ F_RATIO = 0.0337    # mu a xi / 2 for mu = 0.6, a_z = 0.2056
 DT = 1e-3
 
 
-
 def bm(q, u, W_L, T_L, W_c=0.0, T_c=0.0, W_f_max=W_F_MAX, f_ratio=F_RATIO, max_iter=200, lam=None):
     """One BM step from (q, u); returns (q^E, u^E, lambda, iterations, converged)."""
     q, u = np.array(q, float), np.array(u, float)
     lam = np.zeros(2) if lam is None else np.array(lam, float)
-    n, ok = bm_step(DT, M, I, D_PHI, W_G, W_L, T_L, W_c, T_c, W_f_max, f_ratio, TOL,
+    n, ok = kernels.bm_step(DT, M, I, D_PHI, W_G, W_L, T_L, W_c, T_c, W_f_max, f_ratio, TOL,
                             max_iter, q, u, lam)
     return q, u, lam, n, ok
 

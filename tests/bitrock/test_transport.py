@@ -6,11 +6,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from drillcosim.fmus.bitrock.transport import (MAX_SUBSTEPS, CutSurface, SubstepBoundError,
-                                               courant_number, depth_of_cut_per_blade,
-                                               n_substeps, n_theta_courant_one,
-                                               steady_depth_of_cut, steady_profile,
-                                               transport_step)
+from drillcosim.fmus.bitrock.transport import (CutSurface, courant_number, depth_of_cut_per_blade,
+                                    n_substeps, n_theta_courant_one, steady_depth_of_cut,
+                                    steady_profile, transport_step)
 
 N_BLADES = 6
 OMEGA_0 = 2.0 * math.pi          # 60 rpm, Sec. 5.4 nominal
@@ -176,31 +174,6 @@ def test_bad_input_leaves_state_and_raises():
         np.testing.assert_array_equal(y, y0)
     with pytest.raises(ValueError, match=r"bit-rock cut surface.*Omega_b = nan"):
         CutSurface(10, N_BLADES, D_N0).step(0.0, math.nan, 1e-3)
-
-
-def test_substeps_are_bounded():
-    """A step needing more than MAX_SUBSTEPS sub-steps is refused with the state untouched
-    (a diverging bit speed cannot make a step take unbounded time); at the bound it is
-    taken in MAX_SUBSTEPS sub-steps."""
-    n_theta, dt = 10, 1e-3
-    y = random_profile(n_theta)
-    y0 = y.copy()
-    at_bound = MAX_SUBSTEPS / courant_number(1.0, N_BLADES, dt, n_theta)
-    for omega in (1.001 * at_bound, -1.001 * at_bound, 3e9):
-        assert transport_step(y, V_0, omega, dt, N_BLADES) == -2
-        np.testing.assert_array_equal(y, y0)
-    assert transport_step(y, V_0, 0.9995 * at_bound, dt, N_BLADES) == MAX_SUBSTEPS   # C = 999.5
-    with pytest.raises(SubstepBoundError, match=r"Omega_b = 3000000000.0 rad/s gives the "
-                                                r"cut-surface Courant number C = 2.865e\+07"):
-        CutSurface(n_theta, N_BLADES, D_N0).step(V_0, 3e9, dt)
-    # the component (the FMU's stepper) refuses the step, naming itself and the time
-    from drillcosim.fmus.bitrock.stepper import BitRockStepper
-    from drillcosim.presets import chapter5
-    br = BitRockStepper(chapter5().bitrock, V_0, OMEGA_0)
-    before = br.cut.upsilon.copy()
-    with pytest.raises(SubstepBoundError, match=r"bitrock at t = 0.0 s: Omega_b = 3000000000.0"):
-        br.advance(dt, np.array([V_0, 3e9, 0.0, 0.0, 0.0, 0.0]), 3)
-    np.testing.assert_array_equal(br.cut.upsilon, before)
 
 
 def test_default_cell_count_at_nominal_speed():

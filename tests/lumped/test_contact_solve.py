@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from drillcosim.fmus.bha_ast import moreau, spatial
+from drillcosim.fmus.bha_ast import spatial
 from drillcosim.fmus.bha_ast.kernels import prox_C_a, prox_C_t
-from drillcosim.fmus.bha_ast.stepper import BHAStepper
 from drillcosim.solvers.lumped import OK, simulate
 from drillcosim.presets import chapter2
 from drillcosim.studies.spec import build_point
@@ -23,7 +22,7 @@ BUDGET = 5
 
 # Local problems at the step where a run stopped (or, "corner", the slowest step of a run):
 # the grid point, gam = Wc^T v of that step and lam0 = the multipliers of the step before.
-# G and the disc radii follow from the point (the BHA stepper's Delassus matrix, disc_radii).
+# G and the disc radii follow from the point (spatial.lumped_matrices, disc_radii).
 _TOOL = {"model": "AST", "W_0": 201e3, "Delta": 0.0, "rpm": 120.0, "Theta_deg": 90.0}
 REPLAYS = {
     # ch2_operating, t = 22.155 s: the bit comes to rest, both bounds active
@@ -64,18 +63,15 @@ REPLAYS = {
 def _problem(name):
     values, gam, lam0 = REPLAYS[name]
     system, settings = build_point("chapter2", values, {})
-    bha = BHAStepper(system.bha, weights=(0.0, 0.0), stabilizer=system.stabilizer)
-    G = bha.kernel_args(settings["dt"])[0][2]
+    _, _, G = spatial.lumped_matrices(system.bha, system.stabilizer.R, settings["dt"])
     rho_1, rho_2 = spatial.disc_radii(system.bha.model, system.stabilizer, system.bha.g)
     return (np.array(gam), G, rho_1, rho_2, system.bha.prox_tol, system.bha.prox_max_iter,
             np.array(lam0))
 
 
 def _solve(gam, G, rho_1, rho_2, tol, max_iter, lam, max_sweeps=spatial.MAX_SWEEPS):
-    """(sweeps, converged) of the contact solve."""
-    sweeps, _, ok = spatial.contact_solve(gam, G, W_F_MAX, F_RATIO, rho_1, rho_2, tol,
-                                          max_iter, max_sweeps, lam)
-    return sweeps, ok
+    return spatial.contact_solve(gam, G, W_F_MAX, F_RATIO, rho_1, rho_2, tol, max_iter,
+                                 max_sweeps, lam)
 
 
 def _discs(lam, rho_1, rho_2):
@@ -146,8 +142,7 @@ def test_replays_end_at_the_limit_of_plain_gauss_seidel(name):
     done = False
     while not done:
         before = plain.copy()
-        ok, done, _, _ = spatial._sweep(gam, G, W_F_MAX, F_RATIO, rho_1, rho_2, tol, max_iter,
-                                        plain)
+        ok, done, _ = spatial._sweep(gam, G, W_F_MAX, F_RATIO, rho_1, rho_2, tol, max_iter, plain)
         assert ok
         change.append(np.abs(plain - before).max())
     assert len(change) > 100 * BUDGET
@@ -205,23 +200,17 @@ def test_sliding_bit_continues_although_self_locking_would_also_solve():
 def _bm_textbook():
     s = chapter2(model="BM")
     dt = 2e-3
-    Minv = np.diag([1.0 / s.bha.M, 1.0 / s.bha.I])
+    Minv, Wc, G = spatial.bm_matrices(s.bha.M, s.bha.I, s.stabilizer.R, dt)
     rho = 37278.0                             # mu_w F_N at Theta = 45 deg (2.19), rounded
     P = 1.2e5                                 # weight pressing the bit, below W_f_max
     decel = (F_RATIO * P + s.stabilizer.R * rho) / s.bha.I
-    c = np.zeros(moreau.N_CONSTANTS)
-    c[[moreau.M, moreau.I, moreau.R, moreau.RHO_1, moreau.TOL, moreau.MAX_ITER, moreau.SWEEPS,
-       moreau.STAB]] = (s.bha.M, s.bha.I, s.stabilizer.R, rho, 1e-12, 200, spatial.MAX_SWEEPS, 1)
-    Minv3, G = moreau.bha_matrices(False, c, s.bha, dt)
-    return dt, Minv, (c, Minv3, G), rho, P, decel
+    return dt, Minv, Wc, G, rho, P, decel
 
 
-def _step(dt, args, P, u, lam):
-    """The BM Moreau step with only P pushing the bit (no damping, weight or cutting)."""
-    c, Minv, G = args
-    sweeps, _, ok = moreau.bm_step(True, dt, c, Minv, G, (P, 0.0, 0.0, 0.0, W_F_MAX, F_RATIO),
-                                   np.zeros(2), u, lam, np.empty(4))
-    return sweeps, ok
+def _step(dt, Minv, Wc, G, rho, P, u, lam, max_sweeps=spatial.MAX_SWEEPS):
+    H = np.array([P, 0.0])
+    return spatial.moreau_update(dt, Minv, Wc, G, H, W_F_MAX, F_RATIO, rho, 0.0, 1e-12, 200,
+                                 max_sweeps, u, lam, np.empty(4))
 
 
 @pytest.mark.parametrize("omega_end", [1e-6, 1e-3, 1.0])
@@ -232,10 +221,10 @@ def test_turning_bit_whose_stabilizer_held_it_axially_slides_exactly(omega_end):
     The first guess is a rest state in which the stabilizer carried 0.3 rho of P: plain
     sweeps shed that axial share at the rate 1 / (1 + m / G_d), m = R omega_end / rho,
     i.e. ~1e5 sweeps at omega_end = 1e-6 rad/s."""
-    dt, Minv, args, rho, P, decel = _bm_textbook()
+    dt, Minv, Wc, G, rho, P, decel = _bm_textbook()
     u = np.array([0.0, omega_end + dt * decel])
     lam = np.array([-(P - 0.3 * rho), 0.0, -0.3 * rho, 0.0])
-    sweeps, ok = _step(dt, args, P, u, lam)
+    sweeps, ok = _step(dt, Minv, Wc, G, rho, P, u, lam)
     assert ok and sweeps <= BUDGET
     # round-off of the two velocity updates: a few ulps of the initial speed
     assert u[1] == pytest.approx(omega_end, abs=4 * EPS * (omega_end + dt * decel))
@@ -246,13 +235,13 @@ def test_turning_bit_whose_stabilizer_held_it_axially_slides_exactly(omega_end):
 def test_spinning_bit_stops_at_the_exact_time_and_stays():
     """Many steps of the previous case: Omega_b decreases by dt a per step until it would
     change sign, then the bit stays at rest (the torques then balance inside the sets)."""
-    dt, Minv, args, rho, P, decel = _bm_textbook()
+    dt, Minv, Wc, G, rho, P, decel = _bm_textbook()
     K = 60
     omega_0 = (K + 1e-5) * dt * decel          # the K-th step ends 1e-5 dt a above zero
     u = np.array([0.0, omega_0])
     lam = np.array([-(P - 0.3 * rho), 0.0, -0.3 * rho, 0.0])
     for k in range(1, K + 20):
-        sweeps, ok = _step(dt, args, P, u, lam)
+        sweeps, ok = _step(dt, Minv, Wc, G, rho, P, u, lam)
         assert ok and sweeps <= BUDGET
         exact = max(0.0, omega_0 - k * dt * decel)
         # round-off: each step adds at most ~1 ulp of omega_0 (0.25 k ulps measured)

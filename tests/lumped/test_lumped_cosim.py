@@ -119,16 +119,20 @@ def test_pipe_twist_steps_are_exact_at_the_midpoints():
 
 
 def test_delay_law_cuts_nothing_behind_the_cut_front_with_no_cut():
-    from drillcosim.fmus.bitrock.stepper import BitRockStepper
+    from drillcosim.fmus.bitrock.laws import bit_constants
+    from drillcosim.fmus.bitrock.formation import Formation
+    from drillcosim.fmus.bitrock.profile import profile_for
     br = chapter4("AST").bitrock
-    stop, no_cut = (BitRockStepper(br, 0.01, 6.0, backward=b).law for b in ("stop", "no_cut"))
+    c, f = bit_constants(br.bit), Formation.from_params(br).arrays()
+    tab = profile_for(br.bit).table()
+    args = (f.L, f.eps, f.sigma, f.mu, br.bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab)
     lag = 2.0 * LAG_TOL
-    cut = delay_law(0.01, 1e-3, lag, *stop)
-    free = delay_law(0.01, 1e-3, lag, *no_cut)
+    cut = delay_law(0.01, 1e-3, lag, False, *args)
+    free = delay_law(0.01, 1e-3, lag, True, *args)
     assert cut[0] > 0.0 and cut[1] > 0.0
     assert free[:2] == (0.0, 0.0) and free[2:] == cut[2:]      # wear-flat law unchanged
-    assert delay_law(0.01, 1e-3, 0.5 * LAG_TOL, *no_cut) == cut
-    assert delay_law.py_func(0.01, 1e-3, lag, *no_cut) == free
+    assert delay_law(0.01, 1e-3, 0.5 * LAG_TOL, True, *args) == cut
+    assert delay_law.py_func(0.01, 1e-3, lag, True, *args) == free
     assert behind_cut_front(lag) and not behind_cut_front(LAG_TOL)
 
 

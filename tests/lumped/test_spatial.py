@@ -4,10 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from drillcosim.fmus.bha_ast import kernels, moreau, spatial
+from drillcosim.fmus.bha_ast import kernels, spatial
 from drillcosim.fmus.bha_ast.params import BHAParams
-from drillcosim.fmus.bha_ast.stabilizer_params import StabilizerParams
-from drillcosim.fmus.bha_ast.stepper import BHAStepper
 from drillcosim.fmus.drillpipe import lumped as pipe
 
 RNG = np.random.default_rng(7)
@@ -74,44 +72,49 @@ def test_anisotropic_disc_solution_is_a_prox_fixed_point():
             assert gam @ lam <= 1e-12 * np.linalg.norm(gam) * rho
 
 
-def _kernel_args(p, dt, stabilizer=None, weights=None, **state):
-    """(K, S, y) of a BHA stepper for steps of length dt."""
-    return BHAStepper(p, weights=weights, stabilizer=stabilizer, **state).kernel_args(dt)
+def _ast_matrices(p, dt, R):
+    Minv = np.empty((3, 3))
+    kernels.ast_inverse_mass(p.M_a, p.I_a, p.M_b, p.I_b, p.alpha, Minv)
+    Wc, G = spatial.ast_matrices(Minv, R, p.alpha, dt)
+    return Minv, Wc, G
 
 
-def _steps(p, dt, f, q0, u0, **kw):
-    """One moreau.bha_step from (q0, u0): (status, q, u, lam)."""
-    K, S, _ = _kernel_args(p, dt, **kw)
-    S[0][:], S[1][:] = q0, u0
-    status = moreau.bha_step(K[0][moreau.STAB] != 0.0, dt, *K, *S, f)[0]
-    return status, S[0], S[1], S[2]
-
-
-@pytest.mark.parametrize("model", ["BM", "AST"])
-def test_without_stabilizer_friction_the_step_is_the_chapter5_step(model):
-    """Theta = 0 (rho = 0): the lumped step (the stabilizer contacts carrying nothing, the
-    lumped rounding) equals the chapter-5 step to round-off, with the same weights and with
-    the weight of chapter 5's W_g moved into the lumped pipe's W_L."""
-    p, dt = BHAParams(model=model), 1e-3
-    off = StabilizerParams(Theta=0.0)
-    n = 3 if model == "AST" else 2
-    W_a = p.M_a * p.g if model == "AST" else p.M * p.g
-    W_b = p.M_b * p.g if model == "AST" else 0.0
+def test_without_stabilizer_friction_the_steps_equal_the_chapter5_kernels():
+    """Theta = 0 (rho = 0): bm_lumped_step / ast_lumped_step equal bm_step / ast_step with
+    the lumped pipe's W_L, T_L (the weight of chapter 5's W_g moved into W_L)."""
+    p, dt, R = BHAParams(), 1e-3, 0.0829
+    Minv2, Wc2, G2 = spatial.bm_matrices(p.M, p.I, R, dt)
+    Minv3, Wc3, G3 = _ast_matrices(p, dt, R)
     for case in range(50):
-        f = (RNG.uniform(-1e5, 2e5), RNG.uniform(0, 1e4), RNG.uniform(0, 8e4),
-             RNG.uniform(0, 4e3), 93e3, 0.05)
-        q0 = RNG.normal(size=n) * 0.01
-        u0 = RNG.normal(size=n) * ([0.01] * (n - 1) + [5])
-        lumped = _steps(p, dt, f, q0, u0, weights=(0.0, W_b), stabilizer=off)
-        for chapter5 in (_steps(p, dt, f, q0, u0, weights=(0.0, W_b)),
-                         _steps(p, dt, (f[0] - W_a, *f[1:]), q0, u0)):
-            assert lumped[0] == chapter5[0]
-            if lumped[0] == moreau.STEP_OK:
-                # the JOR iterates stop within tol = 1e-12 of their sets: same fixed point
-                np.testing.assert_allclose(chapter5[2], lumped[2], rtol=1e-9, atol=1e-12)
-                np.testing.assert_allclose(chapter5[1], lumped[1], rtol=1e-12, atol=1e-15)
-                np.testing.assert_allclose(chapter5[3][:2], lumped[3][:2], rtol=1e-12,
-                                           atol=1e-9)
+        W_c, T_c = RNG.uniform(0, 8e4), RNG.uniform(0, 4e3)
+        W_L, T_L = RNG.uniform(-1e5, 2e5), RNG.uniform(0, 1e4)
+        W_f_max, f_ratio = 93e3, 0.05
+        q0, u0 = RNG.normal(size=2), RNG.normal(size=2) * [0.01, 5]
+        q, u, lam = q0.copy(), u0.copy(), np.zeros(2)
+        kernels.bm_step(dt, p.M, p.I, p.D_phi, 0.0, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
+                        p.prox_tol, 200, q, u, lam)
+        q2, u2, lam2 = q0.copy(), u0.copy(), np.zeros(4)
+        ok = spatial.bm_lumped_step(dt, Minv2, Wc2, G2, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
+                                    f_ratio, 0.0, p.prox_tol, 200, 100, q2, u2, lam2,
+                                    np.empty(2), np.empty(4))[1]
+        assert ok
+        # a few ulps: dt*(1/M)*lam against (dt/M)*lam
+        np.testing.assert_allclose(u2, u, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(lam2[:2], lam, rtol=1e-12, atol=1e-9)
+        q0, u0 = RNG.normal(size=3) * 0.01, RNG.normal(size=3) * [0.01, 0.01, 5]
+        q, u, lam = q0.copy(), u0.copy(), np.zeros(2)
+        ok1 = kernels.ast_step(dt, Minv3, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, 0.0, 4e4,
+                               W_L, T_L, W_c, T_c, W_f_max, f_ratio, p.prox_tol, 200, q, u, lam)[1]
+        q3, u3, lam3 = q0.copy(), u0.copy(), np.zeros(6)
+        ok2 = spatial.ast_lumped_step(dt, Minv3, Wc3, G3, p.alpha, p.K_b, p.D_b, p.D_phi_a,
+                                      p.D_phi_b, 4e4, W_L, T_L, W_c, T_c, W_f_max, f_ratio, 0.0,
+                                      0.0, p.prox_tol, 200, 100, q3, u3, lam3, np.empty(3),
+                                      np.empty(6))[1]
+        assert ok1 == ok2
+        if ok1:
+            # the JOR iterates stop within tol = 1e-12 of their sets: same fixed point
+            np.testing.assert_allclose(u3, u, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(q3, q, rtol=1e-12, atol=1e-15)
 
 
 def test_contact_directions_match_the_spline_kinematics():
@@ -142,7 +145,7 @@ def test_lumped_pipe_twist_step_is_exact_for_held_speeds():
 
 def test_kernel_parity_with_py_func():
     p, dt, R = BHAParams(), 1e-3, 0.0829
-    stabilizer = StabilizerParams(Theta=math.pi / 4, Delta=0.5)
+    Minv3, Wc3, G3 = _ast_matrices(p, dt, R)
     for _ in range(20):
         A = RNG.normal(size=(2, 2))
         G = A @ A.T + 0.1 * np.eye(2)
@@ -154,27 +157,18 @@ def test_kernel_parity_with_py_func():
             pipe.lumped_pipe_forces.py_func(831.0, 1035.0, 6e5, 4e5, 0.3, 1e-3)
         q0, u0 = RNG.normal(size=3) * 0.01, RNG.normal(size=3) * [0.01, 0.01, 5]
         outs = []
-        for f in (moreau.ast_step, moreau.ast_step.py_func):
-            (c, Minv, G), S, _ = _kernel_args(p, dt, stabilizer, (0.0, 4e4), U_L=q0[0],
-                                              U_b=q0[1], Phi_b=q0[2], V_L=u0[0], V_b=u0[1],
-                                              Omega_b=u0[2])
-            q, u, lam = S[:3]
-            r = f(True, dt, c, Minv, G, (1e5, 5e3, 5e4, 2e3, 93e3, 0.05), q, u, lam, S[4])
+        for f in (spatial.ast_lumped_step, spatial.ast_lumped_step.py_func):
+            q, u, lam = q0.copy(), u0.copy(), np.zeros(6)
+            r = f(dt, Minv3, Wc3, G3, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, 4e4, 1e5,
+                  5e3, 5e4, 2e3, 93e3, 0.05, 3e4, 2e4, p.prox_tol, 200, 1000, q, u, lam,
+                  np.empty(3), np.empty(6))
             outs.append((r, q, u, lam))
         assert outs[0][0] == outs[1][0]
         for a, b in zip(outs[0][1:], outs[1][1:]):
             # fused multiply-add in compiled code: agreement to a few ulps
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
-    Minv3 = np.empty((3, 3))
-    kernels.ast_inverse_mass(p.M_a, p.I_a, p.M_b, p.I_b, p.alpha, Minv3)
-    Wc3 = np.empty((3, 6))
-    spatial.ast_contact_directions(R, p.alpha, Wc3)
     Gn, Gp = np.empty((6, 6)), np.empty((6, 6))
     spatial.delassus(dt, Minv3, Wc3, Gn)
     spatial.delassus.py_func(dt, Minv3, Wc3, Gp)
     np.testing.assert_allclose(Gn, Gp, rtol=1e-14)
     np.testing.assert_allclose(Gn, dt * Wc3.T @ Minv3 @ Wc3, rtol=1e-12, atol=1e-20)
-    # the BM matrix in closed form is the same product
-    Wc2 = np.array([[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, R]])
-    np.testing.assert_allclose(moreau.bm_delassus(dt, p.M, p.I, R),
-                               dt * Wc2.T @ np.diag([1.0 / p.M, 1.0 / p.I]) @ Wc2, rtol=1e-14)

@@ -1,7 +1,5 @@
 """Monolithic chapter-5 solver: fixed point, failure reports, input checks."""
 import dataclasses as dc
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -71,30 +69,6 @@ def test_failed_prox_stops_with_component_time_state_and_keeps_results():
     assert "bha_ast at t = " in r.message and "prox" in r.message and "BHA state" in r.message
     assert 0 < len(r.time) < 2001
     assert np.all(np.isfinite(r.values["bha.V_b"]))
-
-
-def test_bit_spinning_beyond_the_substep_bound_fails_the_run_instead_of_hanging():
-    """A BHA with K_b = 1e12 N/m diverges (the bit reaches ~1e5 rad/s in 7 ms): the run
-    stops with the component, the time and the Courant number instead of splitting each
-    cut-surface step into ever more sub-steps (it never ended).  BHAParams refuses such a
-    K_b, so the kernel constant is set directly, as a master bypassing the checks would.
-    In a fresh process, so that a hang is caught by the timeout."""
-    code = (
-        "from drillcosim.fmus.bha_ast.moreau import K_B\n"
-        "from drillcosim.presets import chapter5\n"
-        "from drillcosim.solvers.chapter5 import initial_model, simulate\n"
-        "m = initial_model(chapter5(model='AST'))\n"
-        "m.bha.constants[K_B] = 1e12\n"
-        "r = simulate(m, 5.0)\n"
-        "print(r.status, len(r.time))\n"
-        "print(r.message)\n")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=600)
-    assert run.returncode == 0, run.stderr
-    status, message = run.stdout.split("\n", 1)
-    assert status.split()[0] == "failed" and int(status.split()[1]) > 1
-    assert message.startswith("bitrock at t = ")
-    assert "Courant number" in message and "MAX_SUBSTEPS = 1000" in message
 
 
 def test_duration_must_be_whole_steps():

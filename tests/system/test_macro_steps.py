@@ -36,7 +36,7 @@ def test_pipe_macro_kernel_parity_with_python():
     u = np.array([pipe.V_0, 6.0, 60e3, 6.2])
     states = [copy.deepcopy(pipe) for _ in range(2)]
     for fn, s in zip((pipe_kernels.pipe_steps, pipe_kernels.pipe_steps.py_func), states):
-        assert fn(3, s.invariants, u, s.constants, s.y) == 3
+        assert fn(3, s.alpha_a, s.beta_a, s.alpha_t, s.beta_t, u, s._constants, s.y) == 3
     # the same IEEE operations in the same order (no fastmath): equal, not just close
     for a, b in zip((states[0].y, states[0].alpha_a, states[0].beta_t),
                     (states[1].y, states[1].alpha_a, states[1].beta_t)):
@@ -59,8 +59,7 @@ def test_bha_macro_step_is_m_steps(name, wave):
         else:
             u1 = u
         single.step(m.dt, *u1[:6])
-    bha.set_coupling(wave, Z_a, Z_t)
-    bha.advance(m.dt, u, M)
+    bha.advance(m.dt, u, M, wave, Z_a, Z_t)
     for a, b in ((bha.q, single.q), (bha.u, single.u), (bha.lam, single.lam), (bha.y, single.y)):
         assert np.array_equal(a, b)
     assert bha.t == single.t
@@ -79,8 +78,7 @@ def test_bha_failure_inside_a_macro_step_keeps_the_steps_before():
     u[:] = 0.0
     u[6] = 1e308
     with pytest.raises(BHAStepError, match="W_L = -inf is not finite"):
-        bha.set_coupling(True, Z_a=-1e10, Z_t=1.0)
-        bha.advance(m.dt, u, M)
+        bha.advance(m.dt, u, M, wave=True, Z_a=-1e10, Z_t=1.0)
 
 
 @pytest.mark.parametrize("name", ["BM", "AST"])
