@@ -22,6 +22,7 @@ import numpy as np
 
 from .params import BitParams, BitRockParams, RockLayer
 from .delay import DelayHistoryTooShort
+from .transport import SubstepBoundError
 from .stepper import BR_BACKWARD, BitRockStepper
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
@@ -69,7 +70,7 @@ class BitRockComponent:
             return False, message
         try:
             done, status = self.br.advance(self.dt, u, m)
-        except DelayHistoryTooShort as err:
+        except (DelayHistoryTooShort, SubstepBoundError) as err:
             return False, str(err)
         if status == BR_BACKWARD:
             return False, (f"bitrock at t = {t + (done - 1) * self.dt!r} s: backward rotation, "

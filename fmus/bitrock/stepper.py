@@ -35,7 +35,8 @@ from .formation import Formation, formation_law
 from .laws import bit_constants
 from .params import BitRockParams
 from .profile import profile_for
-from .transport import CutSurface, depth_of_cut_per_blade, transport_step
+from .transport import (CutSurface, SubstepBoundError, depth_of_cut_per_blade, too_fast_message,
+                        transport_step)
 from ..common.validation import check_choice
 
 
@@ -102,7 +103,7 @@ def delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, x
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
 
-BR_OK, BR_BAD_KINEMATICS, BR_HISTORY_SHORT, BR_BACKWARD = 0, 1, 2, 3
+BR_OK, BR_BAD_KINEMATICS, BR_HISTORY_SHORT, BR_BACKWARD, BR_TOO_FAST = 0, 1, 2, 3, 4
 """Status codes of :func:`bitrock_steps`."""
 
 
@@ -153,8 +154,9 @@ def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, upsilon, ring_t, rin
         U_b = U_0 + j * dt * V_b
         Phi_b = Phi_0 + j * dt * Omega_b
         if transport:
-            if transport_step(upsilon, V_b, Omega_b, dt, n) < 0:
-                return j, BR_BAD_KINEMATICS
+            sub = transport_step(upsilon, V_b, Omega_b, dt, n)
+            if sub < 0:
+                return j, (BR_TOO_FAST if sub == -2 else BR_BAD_KINEMATICS)
             d_n = depth_of_cut_per_blade(upsilon)
         else:
             U_b = U_b + 0.5 * dt * V_b
@@ -257,8 +259,9 @@ class BitRockStepper:
     def advance(self, dt: float, u: np.ndarray, m: int) -> tuple[int, int]:
         """m steps of :func:`bitrock_steps` with u = (V_b, Omega_b, U_b, Phi_b, W_f, T_f)
         held; returns its (steps done, status), status BR_OK or BR_BACKWARD.
-        Raises :class:`~drillcosim.fmus.bitrock.delay.DelayHistoryTooShort` or ValueError (bad
-        kinematics) naming the time."""
+        Raises :class:`~drillcosim.fmus.bitrock.delay.DelayHistoryTooShort`,
+        :class:`~drillcosim.fmus.bitrock.transport.SubstepBoundError` (a bit too fast for
+        MAX_SUBSTEPS) or ValueError (bad kinematics) naming the time."""
         if dt != self.dt:
             self.t0, self.k, self.dt = self.t, 0, dt
         done, status = bitrock_steps(m, dt, self.t0, self.k, self.transport, self.no_cut, u,
@@ -266,6 +269,10 @@ class BitRockStepper:
         self.k += done
         if status == BR_HISTORY_SHORT:
             raise self.delay.too_short(self.t0 + (self.k + 0.5) * dt)
+        if status == BR_TOO_FAST:
+            raise SubstepBoundError(too_fast_message(f"bit-rock at t = {self.t!r} s", float(u[1]),
+                                                     self.consts.n, dt,
+                                                     self.cut.upsilon.shape[0] - 1))
         if status == BR_BAD_KINEMATICS:
             V_b, Omega_b, U_b, Phi_b = u[:4].tolist()
             raise ValueError(f"bit-rock at t = {self.t!r} s: cannot step with V_b = {V_b!r} m/s, "

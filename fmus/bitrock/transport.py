@@ -99,6 +99,16 @@ def n_substeps(courant):
     return max(1, int(math.ceil(abs(courant) * (1.0 - 1e-12))))
 
 
+MAX_SUBSTEPS = 1000
+"""Most sub-steps of one cut-surface step (chosen: a bit turning 1000 times faster than the
+Courant-1 grid allows, ~60,000 rpm at the default grid, has left the physics; a diverging
+BHA reached 3e9 rad/s and made one step take hours)."""
+
+
+class SubstepBoundError(RuntimeError):
+    """A cut-surface step would need more than MAX_SUBSTEPS sub-steps."""
+
+
 @numba.njit(cache=True)
 def transport_step(upsilon, v_b, omega_b, dt, n):
     """Advance the cut surface by dt with the upwind scheme (5.44), in place.
@@ -112,12 +122,16 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
     cut).  In forward rotation alone this is (5.44) exactly.  V_b, Omega_b are held over
     dt, which is split into m = ceil(|C|) equal sub-steps.
 
-    Returns m, or -1 (state untouched) if V_b, Omega_b are not finite or dt is not > 0.
+    Returns m, or (state untouched) -1 if V_b, Omega_b are not finite or dt is not > 0,
+    -2 if m would exceed MAX_SUBSTEPS.
     """
     n_theta = upsilon.shape[0] - 1
     if not (np.isfinite(v_b) and np.isfinite(omega_b) and dt > 0.0):
         return -1
-    m = n_substeps(courant_number(omega_b, n, dt, n_theta))
+    courant = courant_number(omega_b, n, dt, n_theta)
+    if abs(courant) > MAX_SUBSTEPS:
+        return -2
+    m = n_substeps(courant)
     dt_sub = dt / m
     c = abs(courant_number(omega_b, n, dt_sub, n_theta))
     rise = v_b * dt_sub
@@ -134,6 +148,14 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
                 upsilon[p] += rise + c * (upsilon[p + 1] - upsilon[p])
             upsilon[n_theta] = 0.0
     return m
+
+
+def too_fast_message(where: str, omega_b: float, n: int, dt: float, n_theta: int) -> str:
+    """Why a step was refused by the MAX_SUBSTEPS bound."""
+    courant = float(courant_number(omega_b, n, dt, n_theta))
+    return (f"{where}: Omega_b = {omega_b!r} rad/s gives the cut-surface Courant number "
+            f"{courant:.4g} over dt = {dt!r} s, more than MAX_SUBSTEPS = {MAX_SUBSTEPS} "
+            f"sub-steps (the bit speed diverged)")
 
 
 def n_theta_courant_one(omega_0: float, n: int, dt: float) -> int:
@@ -179,6 +201,9 @@ class CutSurface:
     def step(self, v_b: float, omega_b: float, dt: float) -> int:
         """Advance by dt with the bit velocities held; returns the number of sub-steps."""
         m = transport_step(self.upsilon, v_b, omega_b, dt, self.n)
+        if m == -2:
+            raise SubstepBoundError(too_fast_message("bit-rock cut surface", omega_b, self.n,
+                                                     dt, self.upsilon.shape[0] - 1))
         if m < 0:
             raise ValueError(f"bit-rock cut surface: cannot step with V_b = {v_b!r} m/s, "
                              f"Omega_b = {omega_b!r} rad/s, dt = {dt!r} s (need finite "

@@ -33,7 +33,7 @@ from numba import njit
 from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_step, bm_step
 from drillcosim.fmus.bha_ast.stepper import BHAStepper
 from drillcosim.fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
-from drillcosim.fmus.bitrock.transport import transport_step
+from drillcosim.fmus.bitrock.transport import MAX_SUBSTEPS, transport_step
 from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.fmus.drillpipe.kernels import pipe_step
@@ -53,7 +53,9 @@ _NCOL = len(COLUMNS)
 _STATUS = {1: ("bha_ast", "wear-flat prox (5.40) not converged"),
            2: ("bha_ast", "non-finite BHA state"),
            3: ("bitrock", "cut-surface step rejected (non-finite bit velocity)"),
-           4: ("drillpipe", "non-finite interface force or torque")}
+           4: ("drillpipe", "non-finite interface force or torque"),
+           5: ("bitrock", f"the bit turns too fast for the cut surface (more than "
+                          f"MAX_SUBSTEPS = {MAX_SUBSTEPS} sub-steps: the bit speed diverged)")}
 
 
 @dataclass
@@ -138,8 +140,9 @@ def _run(n_steps, every, dt, H_0, Omega_0,
                                        Omega_0, C_a, C_t, dt, k_a, k_t, Z_a, Z_t)
         if not (math.isfinite(W_L) and math.isfinite(T_L)):
             return 4, k, bounce, backward
-        if transport_step(upsilon, u[i_b], u[i_b + 1], dt, n) < 0:
-            return 3, k, bounce, backward
+        sub = transport_step(upsilon, u[i_b], u[i_b + 1], dt, n)
+        if sub < 0:
+            return (5 if sub == -2 else 3), k, bounce, backward
         d = n * upsilon[n_theta]
         bounce += in_bounce(d)
         W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(

@@ -288,3 +288,20 @@ def test_bounce_leaves_the_rock_it_met():
     y[:] = -5e-4
     transport_step(y, 0.0, OMEGA_0, dt, N_BLADES)
     assert y[0] == pytest.approx(-5e-4, abs=1e-15)
+
+
+def test_substeps_are_bounded():
+    """A bit beyond MAX_SUBSTEPS Courant numbers is refused with the state untouched (a
+    diverging BHA at 3e9 rad/s made one step take hours)."""
+    from drillcosim.fmus.bitrock.transport import MAX_SUBSTEPS, SubstepBoundError
+    dt, n_theta = 1e-3, 166
+    y = np.zeros(n_theta + 1)
+    omega_limit = MAX_SUBSTEPS * 2 * np.pi / (N_BLADES * dt * n_theta)
+    assert transport_step(y, V_0, (1 - 1e-9) * omega_limit, dt, N_BLADES) == MAX_SUBSTEPS
+    y[:] = 0.0
+    assert transport_step(y, V_0, 1.001 * omega_limit, dt, N_BLADES) == -2
+    assert transport_step(y, V_0, -1.001 * omega_limit, dt, N_BLADES) == -2
+    assert not y.any()
+    cut = CutSurface(n_theta, N_BLADES, 0.0)
+    with pytest.raises(SubstepBoundError, match=r"Courant number .* more than MAX_SUBSTEPS = 1000"):
+        cut.step(V_0, 3e9, dt)

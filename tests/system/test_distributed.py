@@ -1,4 +1,6 @@
 """Monolithic chapter-5 solver: fixed point, failure reports, input checks."""
+import subprocess
+import sys
 import dataclasses as dc
 
 import numpy as np
@@ -96,3 +98,25 @@ def test_prox_iteration_budget_in_the_ast_limit_cycle():
     r = simulate(initial_model(chapter5(model="AST")), 20.0)
     it = r.values["bha.prox_iter"][r.time > 10]
     assert it.max() <= 6 and it.mean() < 3.5
+
+
+def test_bit_spinning_beyond_the_substep_bound_fails_the_run_instead_of_hanging():
+    """A BHA with K_b = 1e12 N/m diverges within milliseconds: the run stops naming the
+    component and the cause instead of splitting each cut-surface step into ever more
+    sub-steps (it never ended).  BHAParams refuses such a K_b, so it is set past the
+    check, as a caller bypassing the validation would.  In a fresh process, so that a hang
+    is caught by the timeout."""
+    code = (
+        "from drillcosim.presets import chapter5\n"
+        "from drillcosim.solvers.chapter5 import initial_model, simulate\n"
+        "s = chapter5(model='AST')\n"
+        "object.__setattr__(s.bha, 'K_b', 1e12)\n"
+        "r = simulate(initial_model(s), 5.0)\n"
+        "print(r.status, len(r.time))\n"
+        "print(r.message)\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr
+    status, message = run.stdout.split("\n", 1)
+    assert status.split()[0] == "failed" and int(status.split()[1]) > 1
+    assert message.startswith("bitrock at t = ") and "MAX_SUBSTEPS = 1000" in message
