@@ -42,8 +42,7 @@ from numba import njit
 from .kernels import ast_forces, ast_inverse_mass, wearflat_prox, wearflat_regime
 
 # The helpers of the step kernels below are inlined into them (inline="always"): a numba
-# call with array arguments costs ~0.1 us, as much as a contact sweep; this and the
-# no-disc shortcut of contact_solve raised the AST ratio of bench/bench_lumped.py by ~15%.
+# call with array arguments costs ~0.1 us, as much as a contact sweep.
 
 # Newton steps of the disc secular equation: monotone convergence from the left, and
 # quadratic once close; 60 is far above the ~10 that 1e-15 relative accuracy takes.

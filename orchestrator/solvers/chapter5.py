@@ -127,7 +127,7 @@ def _run(n_steps, every, dt, H_0, Omega_0,
     i_b = 1 if ast else 0
     n_theta = upsilon.shape[0] - 1
     d = n * upsilon[n_theta]
-    W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
+    W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(
         q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab)
     _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
             W_L, T_L, T_0, V_0)
@@ -145,7 +145,7 @@ def _run(n_steps, every, dt, H_0, Omega_0,
             return (5 if sub == -2 else 3), k, bounce, backward
         d = n * upsilon[n_theta]
         bounce += in_bounce(d)
-        W_c, T_c, W_f_max, f_ratio, layer, Z_b = interface_law(
+        W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(
             q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
             thx_tab)
         if ast:

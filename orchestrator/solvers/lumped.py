@@ -83,7 +83,6 @@ CHANNELS = ("t", "U_b", "V_b", "Phi_b", "Omega_b", "U", "V", "Phi", "Omega",
             "d_n", "t_n", "lag", "k", "Z_b", "W_L", "T_L", "sweeps",
             "int_V_b", "int_T_c", "int_T_f", "int_W_c", "int_W_f", "int_d", "int_P_f",
             "int_T_T", "int_W_fT")
-_C = {name: i for i, name in enumerate(CHANNELS)}
 
 # Per-layer sums over the steps spent with the bit's lowest point in layer k (column j):
 LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", "t_enter")

@@ -1,6 +1,5 @@
 """Moreau-midpoint BHA kernels (5.36-5.39): parity, mass matrix, constraint, convergence."""
 import numpy as np
-import pytest
 from scipy.linalg import expm
 
 from drillcosim.fmus.bha_ast import kernels

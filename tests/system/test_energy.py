@@ -10,7 +10,6 @@ monolithic loop (pipe -> bit-rock -> BHA).
 """
 import dataclasses as dc
 
-import numpy as np
 import pytest
 
 from drillcosim.solvers.chapter5 import initial_model
