@@ -55,17 +55,15 @@ call it, and any other Python host of these FMUs should.
 from __future__ import annotations
 
 import collections
-import contextlib
 import ctypes
 import functools
 import shutil
-import signal
-import threading
 import time as _time
 from pathlib import Path
 
 import numpy as np
 
+from drillcosim.cosim.interrupts import interruptible
 from drillcosim.cosim.records import CHUNK_ROWS, RecordError, Recorder, RunResult
 from drillcosim.cosim.system import System, load_system, project_slave
 
@@ -442,28 +440,6 @@ def _bound_text(limit, value: float, t: float) -> str:
             f"[{limit.lo!r}, {limit.hi!r}] ({limit.why}); rows kept up to t = {t!r} s")
 
 
-@contextlib.contextmanager
-def _interruptible(flag: list):
-    """SIGINT / SIGTERM append their name to ``flag`` (the loop stops before its next macro
-    step; a second SIGINT raises KeyboardInterrupt); SIGXFSZ is ignored, so a file-size
-    limit is a write error, not death.  Only in the main thread, where signals arrive."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        flag.append(signal.Signals(signum).name)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-
-    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        for sig, previous in old.items():
-            signal.signal(sig, previous)
-
-
 def simulate(system: System | str | Path, progress: bool = False, out_dir=None,
              chunk_rows: int = CHUNK_ROWS) -> RunResult:
     """Run a system (a :class:`System` or a system file) and return its record.
@@ -482,7 +458,7 @@ def simulate(system: System | str | Path, progress: bool = False, out_dir=None,
         run.load()
         columns, hidden = run.wire()
         recorder = Recorder(columns, out_dir, chunk_rows, on_flush=run.count, hidden=hidden)
-        with _interruptible(run.stop_signal):
+        with interruptible(run.stop_signal):
             try:
                 run.initialize()
             except CosimError as exc:

@@ -39,6 +39,7 @@ from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.fmus.drillpipe.kernels import pipe_step
 from drillcosim.fmus.drillpipe.stepper import PipeStepper
 from drillcosim.presets import SystemParams
+from drillcosim.cosim.interrupts import interruptible
 from drillcosim.cosim.records import RunResult
 from drillcosim.solvers.steady_state import SteadyState, steady_state
 
@@ -48,6 +49,10 @@ COLUMNS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.P
            "bitrock.W_f_max", "bitrock.f_ratio", "bitrock.layer", "pipe.W_L", "pipe.T_L",
            "pipe.T_0", "pipe.V_0")
 _NCOL = len(COLUMNS)
+
+CHUNK_STEPS = 1 << 16
+"""Steps per call of the compiled loop (chosen: ~30 ms of wall time at dt = 1 ms, so a
+SIGINT / SIGTERM ends the run within a chunk, at no measurable cost)."""
 
 # Failure codes of the loop and the component each one names.
 _STATUS = {1: ("bha_ast", "wear-flat prox (5.40) not converged"),
@@ -118,22 +123,27 @@ def _record(out, row, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max, f_rat
 
 
 @njit(cache=True)
-def _run(n_steps, every, dt, H_0, Omega_0,
-         alpha_a, beta_a, alpha_t, beta_t, C_a, C_t, k_a, k_t, Z_a, Z_t, W_L, T_L, T_0, V_0,
+def _run(n_steps, every, k0, dt, H_0, Omega_0,
+         alpha_a, beta_a, alpha_t, beta_t, C_a, C_t, k_a, k_t, Z_a, Z_t, last,
          upsilon, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
          ast, M, I, D_phi, W_g, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol,
          max_iter, q, u, lam, out):
-    """The loop of the module doc; returns (status, steps done, bounce steps, backward steps)."""
+    """The loop of the module doc over steps k0 .. k0 + n_steps - 1 (a chunk of the run; row
+    0 is recorded when k0 = 0); ``last`` holds the pipe's (W_L, T_L, T_0, V_0) between
+    chunks.  Returns (status, steps done in the run, bounce steps, backward steps)."""
     i_b = 1 if ast else 0
     n_theta = upsilon.shape[0] - 1
-    d = n * upsilon[n_theta]
-    W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(
-        q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab)
-    _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
-            W_L, T_L, T_0, V_0)
+    W_L, T_L, T_0, V_0 = last[0], last[1], last[2], last[3]
+    if k0 == 0:
+        d = n * upsilon[n_theta]
+        W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(
+            q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
+            thx_tab)
+        _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
+                W_L, T_L, T_0, V_0)
     bounce = 0
     backward = 0
-    for k in range(n_steps):
+    for k in range(k0, k0 + n_steps):
         V_L = u[0]
         Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
         W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
@@ -162,15 +172,18 @@ def _run(n_steps, every, dt, H_0, Omega_0,
         if (k + 1) % every == 0:
             _record(out, (k + 1) // every, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max,
                     f_ratio, layer, W_L, T_L, T_0, V_0)
-    return 0, n_steps, bounce, backward
+    last[0], last[1], last[2], last[3] = W_L, T_L, T_0, V_0
+    return 0, k0 + n_steps, bounce, backward
 
 
 def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None) -> RunResult:
     """Run the monolithic loop from the model's state to t_end, recording every dt_out.
 
-    The model's steppers are advanced in place (their arrays are the loop's state).  A
-    failed step stops the run: the result has status "failed", a message naming the
-    component, the time and the cause, and the rows recorded up to the failure.
+    The steppers' arrays (pipe invariants, cut surface, BHA state) are the loop's state and
+    advance in place; their time counters and output vectors do not.  A failed step stops
+    the run: the result has status "failed", a message naming the component, the time and
+    the cause, and the rows recorded up to the failure.  SIGINT / SIGTERM end the run after
+    the current chunk of CHUNK_STEPS steps with status "interrupted" and the rows so far.
     """
     pipe, br, bha, sysp = model.pipe, model.bitrock, model.bha, model.system
     dt = model.dt
@@ -181,16 +194,22 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     c, f, tab = br.consts, br.formation, br.table
     ast = bha.ast
     Minv = bha.Minv if ast else np.zeros((3, 3))
+    last = np.array([pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0])
+    status, done, bounce, backward, stop = 0, 0, 0, 0, []
     t0 = _time.perf_counter()
-    status, done, bounce, backward = _run(
-        n_steps, every, dt, sysp.rig.H_0, sysp.rig.Omega_0,
-        pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, g.C_a, g.C_t, p.k_a, p.k_t,
-        p.Z_a, p.Z_t, pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0,
-        br.cut.upsilon, f.L, f.eps, f.sigma, f.mu, br.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
-        tab.u_tab, tab.thz_tab, tab.thx_tab,
-        ast, bp.M, bp.I, bp.D_phi, bp.M * bp.g, Minv, bp.alpha, bp.K_b, bp.D_b, bp.D_phi_a,
-        bp.D_phi_b, bp.M_a * bp.g, bp.M_b * bp.g, bp.prox_tol, bp.prox_max_iter,
-        bha.q, bha.u, bha.lam, out)
+    with interruptible(stop):
+        while done < n_steps and status == 0 and not stop:
+            status, done, chunk_bounce, chunk_backward = _run(
+                min(CHUNK_STEPS, n_steps - done), every, done, dt, sysp.rig.H_0,
+                sysp.rig.Omega_0, pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, g.C_a,
+                g.C_t, p.k_a, p.k_t, p.Z_a, p.Z_t, last,
+                br.cut.upsilon, f.L, f.eps, f.sigma, f.mu, br.b, c.a, c.n, c.l_n, c.zeta_star,
+                c.xi, tab.u_tab, tab.thz_tab, tab.thx_tab,
+                ast, bp.M, bp.I, bp.D_phi, bp.M * bp.g, Minv, bp.alpha, bp.K_b, bp.D_b,
+                bp.D_phi_a, bp.D_phi_b, bp.M_a * bp.g, bp.M_b * bp.g, bp.prox_tol,
+                bp.prox_max_iter, bha.q, bha.u, bha.lam, out)
+            bounce += chunk_bounce
+            backward += chunk_backward
     wall = _time.perf_counter() - t0
     rows = done // every + 1
     time = np.arange(rows) * (every * dt)
@@ -198,8 +217,12 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     meta = dict(solver="monolithic", model=bp.model, dt=dt, dt_out=every * dt, t_end=t_end,
                 N_a=g.N_a, N_t=g.N_t, C_a=g.C_a, C_t=g.C_t, n_theta=sysp.bitrock.n_theta,
                 bounce_steps=int(bounce), backward_steps=int(backward), steps=int(done))
-    if status == 0:
+    if status == 0 and not stop:
         return RunResult(time, values, metadata=meta, timing=dict(total=wall))
+    if status == 0:
+        return RunResult(time, values, status="interrupted", metadata=meta, timing=dict(total=wall),
+                         message=f"interrupted by {stop[0]} at t = {done * dt:.6g} s; results "
+                                 f"kept up to t = {time[-1]:.6g} s")
     component, cause = _STATUS[status]
     t_fail = (done + 1) * dt
     state = ", ".join(f"{k} = {v!r}" for k, v in zip(("U", "V"), (bha.q.tolist(), bha.u.tolist())))

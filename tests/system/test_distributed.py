@@ -120,3 +120,34 @@ def test_bit_spinning_beyond_the_substep_bound_fails_the_run_instead_of_hanging(
     status, message = run.stdout.split("\n", 1)
     assert status.split()[0] == "failed" and int(status.split()[1]) > 1
     assert message.startswith("bitrock at t = ") and "MAX_SUBSTEPS = 1000" in message
+
+
+def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch):
+    """The run is stepped in chunks of CHUNK_STEPS (so that a signal takes effect between
+    them): chunks of 7 steps give the one-call run bit for bit, and SIGINT during the run
+    ends it "interrupted" with the rows computed so far."""
+    import os
+    import signal
+    from drillcosim.solvers import chapter5 as c5
+    s = chapter5(model="AST")
+    whole = simulate(initial_model(s), 0.2)
+    monkeypatch.setattr(c5, "CHUNK_STEPS", 7)
+    chunked = simulate(initial_model(s), 0.2)
+    for name in whole.values:
+        np.testing.assert_array_equal(chunked.values[name], whole.values[name], err_msg=name)
+    assert chunked.metadata == whole.metadata
+    calls = []
+    original = c5._run
+
+    def interrupting(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(*args)
+
+    monkeypatch.setattr(c5, "_run", interrupting)
+    cut = simulate(initial_model(s), 0.2)
+    assert cut.status == "interrupted" and cut.message.startswith("interrupted by SIGINT at t = ")
+    assert len(cut.time) == 3 * 7 + 1
+    for name in whole.values:
+        np.testing.assert_array_equal(cut.values[name], whole.values[name][:22], err_msg=name)
