@@ -59,6 +59,7 @@ from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
 from drillcosim.fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
 from drillcosim.analysis.dimensionless import table_2_1, table_b_1
+from drillcosim.cosim.interrupts import interruptible
 from drillcosim.presets import SystemParams
 
 DT = 2e-3
@@ -70,11 +71,15 @@ PERTURBATION = 1e-4
 """Initial dimensionless perturbation of u, u_b, phi_b (Secs. 2.3.2-2.3.3)."""
 
 # Status codes of a run.
-OK, BIT_BOUNCE, DELAY_SHORT, PROX_FAILED, NON_FINITE, BACKWARD = 0, 1, 2, 3, 4, 5
+OK, BIT_BOUNCE, DELAY_SHORT, PROX_FAILED, NON_FINITE, BACKWARD, INTERRUPTED = range(7)
 _STATUS_TEXT = {OK: "completed", BIT_BOUNCE: "bit bounce (d_n < 0, excluded by the laws 2.6 / 4.9)",
                 DELAY_SHORT: "delay history too short (raise capacity)",
                 PROX_FAILED: "contact solve did not converge", NON_FINITE: "non-finite state",
-                BACKWARD: "backward rotation (Omega_b < 0, excluded by the laws 2.6 / 4.9)"}
+                BACKWARD: "backward rotation (Omega_b < 0, excluded by the laws 2.6 / 4.9)",
+                INTERRUPTED: "interrupted by SIGINT / SIGTERM"}
+CHUNK_STEPS = 1 << 16
+"""Steps per call of the compiled loop (chosen: ~20-50 ms of wall time, so that SIGINT /
+SIGTERM end a run within a chunk, with status INTERRUPTED and the rows so far)."""
 
 # Recorded channels (end of step; step quantities are those held over the step).
 CHANNELS = ("t", "U_b", "V_b", "Phi_b", "Omega_b", "U", "V", "Phi", "Omega",
@@ -89,18 +94,22 @@ LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", 
 
 
 @njit(cache=True)
-def _run(ast, no_cut, n_steps, dt, stride,
-         C_p, D, W_up, H_0, Omega_0, theta,
+def _run(ast, no_cut, k0, n_steps, dt, stride,
+         C_p, D, W_up, H_0, Omega_0, carry,
          Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, rho_1, rho_2, R, tol, max_iter,
          max_sweeps,
          L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
          blade_angle, ring_t, ring_phi, ring_u, idx, dout,
          q, u, lam, H, gam, rec, acc, stop):
-    """Algorithm B.1 in SI units; see the module docstring.  Returns (status, steps done)."""
+    """Algorithm B.1 in SI units (module docstring) over steps k0 .. k0 + n_steps - 1, a
+    chunk of the run; ``carry`` holds what passes between chunks: the pipe twist theta and
+    the running integrals of V_b, T_c, T_f, W_c, W_f, d, P_f, T_T, W_fT.  Returns (status,
+    steps done in the run)."""
     nd = q.shape[0]
     ib = nd - 2            # index of U_b in q (BM 0, AST 1)
-    sums = np.zeros(9)     # running integrals of V_b, T_c, T_f, W_c, W_f, d, P_f, T_T, W_fT
-    for s in range(n_steps):
+    theta = carry[0]
+    sums = carry[1:]
+    for s in range(k0, k0 + n_steps):
         t_M = (s + 0.5) * dt
         U_b_M = q[ib] + 0.5 * dt * u[ib]
         Phi_b_M = q[nd - 1] + 0.5 * dt * u[nd - 1]
@@ -122,6 +131,7 @@ def _run(ast, no_cut, n_steps, dt, stride,
             stop[4] = u[nd - 1]
             stop[5] = dout[1]
             stop[6] = dout[0]
+            carry[0] = theta
             return status, s
         d_n = dout[1]
         W_c, T_c, W_f_max, f_ratio, k, Z_b = delay_law(
@@ -152,6 +162,7 @@ def _run(ast, no_cut, n_steps, dt, stride,
             stop[4] = u[nd - 1]
             stop[5] = d_n
             stop[6] = dout[0]
+            carry[0] = theta
             return (PROX_FAILED if not ok else NON_FINITE), s
         # contact forces of the step
         W_f = -lam[0]
@@ -220,7 +231,8 @@ def _run(ast, no_cut, n_steps, dt, stride,
             rec[26, r] = sweeps
             for j in range(9):
                 rec[27 + j, r] = sums[j]
-    return OK, n_steps
+    carry[0] = theta
+    return OK, k0 + n_steps
 
 
 @dataclass(frozen=True)
@@ -457,17 +469,27 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
                     W_up - s.rig.H_0 - s.pipe.D * nom.V_0, theta_0 * s.pipe.C_p, 0)
     acc = np.zeros((len(form.eps), len(LAYER_SUMS)))
     stop = np.zeros(7)
-    status, done = _run(
-        ast, backward == "no_cut", n_steps, dt, stride,
-        s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, theta_0,
-        Minv, Wc, G, bha.alpha, bha.K_b, bha.D_b, bha.D_phi_a, bha.D_phi_b, W_bs, rho_1, rho_2,
-        R, bha.prox_tol, bha.prox_max_iter, MAX_SWEEPS,
-        form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab,
-        blade, *ring, idx, dout, q, u, lam, H, gam, rec, acc, stop)
+    carry = np.zeros(10)
+    carry[0] = theta_0
+    status, done, signals = OK, 0, []
+    with interruptible(signals):
+        while done < n_steps and status == OK and not signals:
+            status, done = _run(
+                ast, backward == "no_cut", done, min(CHUNK_STEPS, n_steps - done), dt, stride,
+                s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0, carry,
+                Minv, Wc, G, bha.alpha, bha.K_b, bha.D_b, bha.D_phi_a, bha.D_phi_b, W_bs, rho_1,
+                rho_2, R, bha.prox_tol, bha.prox_max_iter, MAX_SWEEPS,
+                form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n, c.zeta_star,
+                c.xi, *tab, blade, *ring, idx, dout, q, u, lam, H, gam, rec, acc, stop)
+    if signals:
+        status = INTERRUPTED
     kept = done // stride + 1
     record = {name: rec[i, :kept] for i, name in enumerate(CHANNELS)}
     if status == OK:
         message = f"{_STATUS_TEXT[OK]}: {n_steps} steps of {dt:g} s"
+    elif status == INTERRUPTED:
+        message = (f"interrupted by {signals[0]} at t = {done * dt:.6g} s; results kept up to "
+                   f"t = {record['t'][-1]:.6g} s")
     else:
         message = (f"stopped at t = {stop[0]:.6g} s: {_STATUS_TEXT[status]}; U_b = {stop[1]:.6g} m, "
                    f"V_b = {stop[2]:.6g} m/s, Phi_b = {stop[3]:.6g} rad, Omega_b = {stop[4]:.6g} "

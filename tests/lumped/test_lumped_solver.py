@@ -105,3 +105,35 @@ def test_dimensionless_coordinates():
 def test_a_completed_run_is_valid():
     r = simulate(chapter2("BM"), 2.0)
     assert r.ok and r.valid and r.verdict == "valid" and r.bounce_steps == r.backward_steps == 0
+
+
+def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch):
+    """The loop runs in chunks of CHUNK_STEPS (so that a signal takes effect between them):
+    chunks of 7 steps give the one-call run bit for bit (record and per-layer sums), and a
+    SIGINT during the run ends it INTERRUPTED with the rows computed so far."""
+    import os
+    import signal
+    from drillcosim.solvers import lumped
+    s = chapter4("AST")
+    whole = simulate(s, 1.0)
+    monkeypatch.setattr(lumped, "CHUNK_STEPS", 7)
+    chunked = simulate(s, 1.0)
+    for name in whole.record:
+        np.testing.assert_array_equal(chunked.record[name], whole.record[name], err_msg=name)
+    np.testing.assert_array_equal(chunked.layer_sums, whole.layer_sums)
+    calls = []
+    original = lumped._run
+
+    def interrupting(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(*args)
+
+    monkeypatch.setattr(lumped, "_run", interrupting)
+    cut = simulate(s, 1.0)
+    assert cut.status == lumped.INTERRUPTED and not cut.valid
+    assert cut.message.startswith("interrupted by SIGINT at t = ")
+    assert len(cut.record["t"]) == 3 * 7 + 1
+    for name in whole.record:
+        np.testing.assert_array_equal(cut.record[name], whole.record[name][:22], err_msg=name)
