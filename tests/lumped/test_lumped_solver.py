@@ -107,12 +107,10 @@ def test_a_completed_run_is_valid():
     assert r.ok and r.valid and r.verdict == "valid" and r.bounce_steps == r.backward_steps == 0
 
 
-def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch):
+def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch, interrupt_on_call):
     """The loop runs in chunks of CHUNK_STEPS (so that a signal takes effect between them):
     chunks of 7 steps give the one-call run bit for bit (record and per-layer sums), and a
     SIGINT during the run ends it INTERRUPTED with the rows computed so far."""
-    import os
-    import signal
     from drillcosim.solvers import lumped
     s = chapter4("AST")
     whole = simulate(s, 1.0)
@@ -121,16 +119,7 @@ def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch
     for name in whole.record:
         np.testing.assert_array_equal(chunked.record[name], whole.record[name], err_msg=name)
     np.testing.assert_array_equal(chunked.layer_sums, whole.layer_sums)
-    calls = []
-    original = lumped._run
-
-    def interrupting(*args):
-        calls.append(1)
-        if len(calls) == 3:
-            os.kill(os.getpid(), signal.SIGINT)
-        return original(*args)
-
-    monkeypatch.setattr(lumped, "_run", interrupting)
+    interrupt_on_call(lumped, "_run", 3)
     cut = simulate(s, 1.0)
     assert cut.status == lumped.INTERRUPTED and not cut.valid
     assert cut.message.startswith("interrupted by SIGINT at t = ")

@@ -122,12 +122,10 @@ def test_bit_spinning_beyond_the_substep_bound_fails_the_run_instead_of_hanging(
     assert message.startswith("bitrock at t = ") and "MAX_SUBSTEPS = 1000" in message
 
 
-def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch):
+def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch, interrupt_on_call):
     """The run is stepped in chunks of CHUNK_STEPS (so that a signal takes effect between
     them): chunks of 7 steps give the one-call run bit for bit, and SIGINT during the run
     ends it "interrupted" with the rows computed so far."""
-    import os
-    import signal
     from drillcosim.solvers import chapter5 as c5
     s = chapter5(model="AST")
     whole = simulate(initial_model(s), 0.2)
@@ -136,16 +134,7 @@ def test_chunked_run_equals_one_call_and_an_interrupt_keeps_the_rows(monkeypatch
     for name in whole.values:
         np.testing.assert_array_equal(chunked.values[name], whole.values[name], err_msg=name)
     assert chunked.metadata == whole.metadata
-    calls = []
-    original = c5._run
-
-    def interrupting(*args):
-        calls.append(1)
-        if len(calls) == 3:
-            os.kill(os.getpid(), signal.SIGINT)
-        return original(*args)
-
-    monkeypatch.setattr(c5, "_run", interrupting)
+    interrupt_on_call(c5, "_run", 3)
     cut = simulate(initial_model(s), 0.2)
     assert cut.status == "interrupted" and cut.message.startswith("interrupted by SIGINT at t = ")
     assert len(cut.time) == 3 * 7 + 1
