@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..common.validation import Validated, param
+from ..common.validation import Validated, check_range, param
 
 
 # k_a, k_t (and the rock's mu) are not printed for chapter 5 (docs/parameters.md, chapter 5).  Chosen by
@@ -44,7 +44,6 @@ class DrillPipeParams(Validated):
                       bounds="chosen: the grid has L / (c dt) cells; below 1 us it outgrows memory")
 
     def _check(self):
-        from ..common.validation import check_range
         check_range("DrillPipeParams.r_pi", self.r_pi, 0.0, self.r_po, hi_open=True)
 
     @property

@@ -1,9 +1,15 @@
 """Build the components' FMUs with pythonfmu and make them pass ``fmpy validate``.
 
 :func:`build_fmu` builds one FMU from a slave script (a module defining one
-:class:`drillcosim.fmus.common.fmi.SteppedSlave` subclass) and carries the project's ``fmus``
-package in the FMU's resources, so the FMU runs from any folder with only numpy,
-numba and friends installed.  :func:`build_all` builds the three components.
+:class:`drillcosim.fmus.common.fmi.SteppedSlave` subclass); :func:`build_all` builds the
+components'.  Each FMU is self-contained: it carries its own copy of the components'
+package, with the pythonfmu runtime, under a name no other build uses
+(:func:`carried_name`), so any number of project FMUs, of any versions, load in one
+Python process in any order, with or without drillcosim installed, and a host that
+deletes one FMU's extraction folder does not break the next.  The host Python needs only
+the packages the component imports (:func:`requirements`: numpy, numba, and scipy for
+the bit-rock), written to resources/requirements.txt and checked on every
+instantiation (:mod:`drillcosim.fmus.common.host`).
 
 pythonfmu 0.7.0 output as built fails ``fmpy validate``; :func:`fix_model_description`
 rewrites modelDescription.xml from the slave's declared variables:
@@ -38,21 +44,21 @@ generated entry module ``<class>_fmu.py`` (the file named in slavemodule.txt):
   globals, compiled under the bare module name instead of its path.  Module-level
   code that needs its own file breaks: ``numba.njit(cache=True)`` raises "no locator
   available for file", and the pending exception then corrupts the interpreter
-  (segmentation faults).  The entry module therefore holds nothing but one import of
-  the slave class; the kernels live in ordinary modules with real files.
+  (segmentation faults).  The entry module therefore holds nothing but the host check
+  and one import of the slave class; the kernels live in ordinary modules with real files.
 - after that re-execution it calls Py_DECREF on the borrowed module dictionary
   (PyModule_GetDict), one reference per instantiation; the entry module takes one
   reference (Py_IncRef) each time it runs, so the count stays balanced.  Unbalanced,
   the second instance in a process crashes.  (A list holding the extra references
   would balance the count too, but then the garbage collector finds more internal
   references than the count says.)
-
-Module names are unique per slave class: Python FMUs loaded into one process share
-``sys.modules``, and the three real slaves are all ``slave.py``.
 """
 from __future__ import annotations
 
+import ast
+import hashlib
 import importlib.util
+import json
 import shutil
 import sys
 import tempfile
@@ -61,13 +67,22 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from drillcosim.cosim import fmi_shim
-from drillcosim.fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.fmi import Fmi2Slave, SteppedSlave, Var
+from drillcosim.fmus.common.host import REQUIREMENTS_FILE
 
 FMUS_PACKAGE = Path(sys.modules[SteppedSlave.__module__].__file__).resolve().parents[1]
 """The components' package, ``drillcosim.fmus`` (the repository's fmus/ folder)."""
-CARRIED_AS = "drillcosim.fmus"
-"""Its import name inside an FMU: resources/drillcosim/fmus, with no drillcosim/__init__.py
-(a namespace portion), so it never shadows an installed drillcosim."""
+PYTHONFMU_DIR = Path(sys.modules[Fmi2Slave.__module__].__file__).resolve().parent
+PYTHONFMU_RUNTIME = ("fmi2slave", "enums", "variables", "logmsg", "default_experiment", "_version")
+"""pythonfmu's modules that the slave base class needs; carried in each FMU's package."""
+MINIMUM_VERSIONS = {"numpy": "1.26", "numba": "0.59", "scipy": "1.11"}
+"""The lowest versions of the packages a component may import: pyproject.toml's
+dependencies (tests/fmi/test_fmu_host.py checks that they agree)."""
+PYTHON_MINIMUM = "3.11"
+"""pyproject.toml's requires-python."""
+MANIFEST = "drillcosim_fmu.json"
+"""resources/<MANIFEST>: the slave class, its module in the components' package (null for a
+script from elsewhere), the carried package's name and the host requirements."""
 COMPONENTS = ("drillpipe", "bitrock", "bha_ast")
 VARIANTS = ("drillpipe/lumped_slave.py", "bha_ast/lumped_slave.py")
 """Further slave scripts under fmus/: the lumped pipe and BHA of chapters 2 and 4."""
@@ -165,7 +180,11 @@ def fix_model_description(xml: bytes, variables: tuple[Var, ...]) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def _rewrite_model_description(fmu: Path, variables: tuple[Var, ...]) -> None:
+def _rewrite(fmu: Path, variables: tuple[Var, ...], runtime_at: str) -> None:
+    """Fix the model description (:func:`fix_model_description`) and add pythonfmu's runtime
+    to the carried package at ``resources/<runtime_at>/_pythonfmu``.  It is added here, after
+    pythonfmu's builder has imported the slave: the builder looks for a subclass of its own
+    Fmi2Slave, so at build time the carried package must use the installed pythonfmu."""
     tmp = fmu.with_suffix(".fmu.tmp")
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
@@ -173,7 +192,16 @@ def _rewrite_model_description(fmu: Path, variables: tuple[Var, ...]) -> None:
             if item.filename == "modelDescription.xml":
                 data = fix_model_description(data, variables)
             dst.writestr(item, data)
+        for name, data in _runtime_files().items():
+            dst.writestr(f"resources/{runtime_at}/_pythonfmu/{name}", data)
     tmp.replace(fmu)
+
+
+def _runtime_files() -> dict[str, bytes]:
+    """The carried pythonfmu runtime: file name -> contents."""
+    files = {"__init__.py": _RUNTIME_INIT.encode()}
+    files.update({f"{n}.py": (PYTHONFMU_DIR / f"{n}.py").read_bytes() for n in PYTHONFMU_RUNTIME})
+    return files
 
 
 _ENTRY = '''"""pythonfmu entry point of {ident}.fmu, generated by drillcosim.cosim.build."""
@@ -182,19 +210,28 @@ _ENTRY = '''"""pythonfmu entry point of {ident}.fmu, generated by drillcosim.cos
 # (a container holding the extra references would mislead the garbage collector).
 import ctypes
 ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
+import {host}
+{host}.require("{ident}.fmu")   # the host Python's packages (resources/requirements.txt)
 from {module} import {ident}
 '''
 
+_RUNTIME_INIT = '''"""The pythonfmu runtime (MIT License, NTNU and Safran SA) this FMU was built with: the
+slave base class and what it imports, carried so that the FMU needs no pythonfmu in its
+host and uses the runtime its binary was built for, whatever another FMU brought."""
+'''
 
-def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
+
+def build_fmu(slave_script, dest_dir) -> Path:
     """Build ``<SlaveClass>.fmu`` in ``dest_dir`` from ``slave_script``; return its path.
 
-    ``project_files`` (files or package folders, default the components' package,
-    carried as :data:`CARRIED_AS`) are copied into the FMU's resources without caches.
-    A script inside that package is imported from there; any other script is carried as
-    ``<class>_model.py``.  The FMU is post-processed (module docstring), gets the linux64
-    front that answers fmi2Error (:func:`drillcosim.cosim.fmi_shim.install`) and must
-    pass ``fmpy validate``.
+    A script of the components' package (fmus/) is imported from the FMU's own copy of
+    the package, carried under :func:`carried_name`; any other script is carried as
+    ``<class>_model.py`` beside the package as the namespace portion drillcosim/fmus
+    (it imports the plumbing as ``drillcosim.fmus``, which an installed drillcosim
+    shadows).  The FMU carries the host check (:mod:`drillcosim.fmus.common.host`) with
+    its requirements (:func:`requirements`) and :data:`MANIFEST`, is post-processed
+    (module docstring), gets the linux64 front that answers fmi2Error
+    (:func:`drillcosim.cosim.fmi_shim.install`) and must pass ``fmpy validate``.
     """
     from fmpy.validation import validate_fmu
     from pythonfmu.builder import FmuBuilder
@@ -202,25 +239,30 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     script = Path(slave_script).resolve()
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
-    project_files = [Path(p).resolve() for p in project_files]
-    dotted = None
-    if script.is_relative_to(FMUS_PACKAGE) and FMUS_PACKAGE in project_files:
-        dotted = ".".join((CARRIED_AS, *script.relative_to(FMUS_PACKAGE).with_suffix("").parts))
-    cls = _slave_class(script, dotted)
+    inside = script.is_relative_to(FMUS_PACKAGE)
+    module = ".".join(script.relative_to(FMUS_PACKAGE).with_suffix("").parts) if inside else None
+    cls = _slave_class(script, f"drillcosim.fmus.{module}" if inside else None)
     ident = cls.__name__
+    requires = requirements(script)
     with tempfile.TemporaryDirectory(prefix="drillcosim_build_") as tmp:
         stage = Path(tmp)
-        staged, module = _stage(stage, project_files, script, dotted, ident)
-        entry = stage / f"{ident.lower()}_fmu.py"
-        entry.write_text(_ENTRY.format(ident=ident, module=module))
+        staged, entry_import, carried = _stage(stage, script, ident, module)
+        (stage / REQUIREMENTS_FILE).write_text("\n".join(requires) + "\n")
+        (stage / MANIFEST).write_text(json.dumps({
+            "class": ident, "module": module, "package": carried,
+            "requires": [r for r in requires if not r.startswith("#")]}, indent=1) + "\n")
+        staged += [stage / REQUIREMENTS_FILE, stage / MANIFEST]
+        entry = stage / f"{carried}_fmu.py"
+        entry.write_text(_ENTRY.format(ident=ident, module=entry_import, host=f"{carried}_host"))
         try:
             fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged))
         finally:
-            for name in [entry.stem] + ([] if dotted else [module]):
-                sys.modules.pop(name, None)   # a rebuild in this process must not see stale code
+            for name in list(sys.modules):   # a rebuild in this process must not see stale code
+                if name.startswith(carried) or name == entry_import:
+                    del sys.modules[name]
             while str(stage) in sys.path:
                 sys.path.remove(str(stage))
-    _rewrite_model_description(fmu, cls.variables)
+    _rewrite(fmu, cls.variables, carried if module is not None else "drillcosim/fmus")
     try:
         fmi_shim.install(fmu, ident)
     except fmi_shim.ShimError as exc:
@@ -231,29 +273,94 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
     return fmu
 
 
-def _stage(stage: Path, project_files: list[Path], script: Path, dotted: str | None,
-           ident: str) -> tuple[list[Path], str]:
-    """Copy the project files (the components' package as :data:`CARRIED_AS`) and, for a
-    script outside it, the script as ``<class>_model.py`` into ``stage``; returns the
-    staged top-level items and the module the entry imports the slave class from."""
-    staged = []
-    for item in project_files:
-        top = target = stage / "project" / item.name
-        if item == FMUS_PACKAGE:
-            top = stage / "project" / CARRIED_AS.split(".")[0]
-            target = top.joinpath(*CARRIED_AS.split(".")[1:])
-        if item.is_dir():
-            shutil.copytree(item, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        else:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(item, target)
-        staged.append(top)
-    if dotted:
-        return staged, dotted
-    module = f"{ident.lower()}_model"
-    staged.append(stage / f"{module}.py")   # beside the entry module, importable at build time
-    shutil.copy2(script, staged[-1])
-    return staged, module
+def carried_name(ident: str, tree: Path) -> str:
+    """The import name of the copy an FMU carries: ``drillcosim_<class>_<digest>``, the digest
+    a SHA-256 of every file of ``tree`` and of the carried pythonfmu runtime (paths and
+    contents).  Two FMUs share it only if
+    they are the same slave built from the same code: Python FMUs in one process share
+    ``sys.modules``, so a common name would give an FMU another build's modules, or a
+    package whose extraction folder its host has deleted."""
+    digest = hashlib.sha256(ident.encode())
+    files = {p.relative_to(tree).as_posix(): p.read_bytes() for p in tree.rglob("*") if p.is_file()}
+    files.update({f"_pythonfmu/{n}": data for n, data in _runtime_files().items()})
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + files[name])
+    return f"drillcosim_{ident.lower()}_{digest.hexdigest()[:16]}"
+
+
+def _stage(stage: Path, script: Path, ident: str, module: str | None) -> tuple[list[Path], str, str]:
+    """Copy into ``stage`` the components' package with pythonfmu's runtime (under the
+    carried name for a script of the package, else as drillcosim/fmus beside
+    ``<class>_model.py``) and the host check; returns the staged top-level items, the
+    module the entry imports the slave class from and the carried name."""
+    package = stage / "package"
+    shutil.copytree(FMUS_PACKAGE, package, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    if module is None:
+        shutil.copy2(script, package / f"{ident.lower()}_model.py")   # counted in the digest
+    carried = carried_name(ident, package)
+    host = stage / f"{carried}_host.py"
+    shutil.copy2(FMUS_PACKAGE / "common" / "host.py", host)
+    if module is not None:
+        package.rename(stage / carried)
+        return [stage / carried, host], f"{carried}.{module}", carried
+    model = stage / f"{ident.lower()}_model.py"   # beside the entry module: importable at build
+    (package / model.name).rename(model)
+    (stage / "drillcosim").mkdir()
+    package.rename(stage / "drillcosim" / "fmus")
+    return [stage / "drillcosim", host, model], model.stem, carried
+
+
+def requirements(script: Path) -> list[str]:
+    """The host requirements of a slave script: ``# python>=X.Y`` and ``name>=version`` for
+    each package outside the standard library that it and the components' modules it
+    imports import (:func:`third_party_imports`), versions from :data:`MINIMUM_VERSIONS`."""
+    found = third_party_imports(script)
+    unknown = sorted(found - set(MINIMUM_VERSIONS))
+    if unknown:
+        raise BuildError(f"{script} imports {unknown}, which an FMU does not carry and "
+                         f"MINIMUM_VERSIONS does not list; add them there (and to pyproject.toml)")
+    return [f"# python>={PYTHON_MINIMUM}"] + [f"{n}>={MINIMUM_VERSIONS[n]}" for n in sorted(found)]
+
+
+def third_party_imports(script: Path) -> set[str]:
+    """Top-level names of the packages outside the standard library imported by ``script``
+    and, transitively, by the modules of the components' package it imports (relatively or
+    as ``drillcosim.fmus.*``); pythonfmu, which an FMU carries, is left out."""
+    seen, todo, found = set(), [Path(script).resolve()], set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Import):
+                imports = [(0, alias.name, ()) for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                imports = [(node.level, node.module or "", tuple(a.name for a in node.names))]
+            else:
+                continue
+            for level, name, names in imports:
+                base = _in_package(path, level, name)
+                if base is None:
+                    top = name.split(".")[0]
+                    if top not in sys.stdlib_module_names and top not in ("pythonfmu", "__future__"):
+                        found.add(top)
+                    continue
+                todo += [f for part in ("", *names) for f in
+                         (base / part / "__init__.py", (base / part).with_suffix(".py"))
+                         if f.is_file()]
+    return found
+
+
+def _in_package(path: Path, level: int, name: str) -> Path | None:
+    """The file-system path (without suffix) of an import inside the components' package,
+    or None for any other import."""
+    parts = name.split(".") if name else []
+    if level:
+        return path.parents[level - 1].joinpath(*parts)
+    if parts[:2] == ["drillcosim", "fmus"]:
+        return FMUS_PACKAGE.joinpath(*parts[2:])
+    return None
 
 
 def build_all(dest_dir, components=COMPONENTS, variants=VARIANTS) -> list[Path]:

@@ -57,7 +57,9 @@ typedef struct {
     fmi2Component inner;
     int fatal;                     /* fmi2Fatal was answered: nothing more is forwarded */
     int released;                  /* pythonfmu answered it: its objects are released */
-    fmi2CallbackFunctions cb;
+    int logging_on;                /* the host's loggingOn / fmi2SetDebugLogging */
+    fmi2CallbackFunctions cb;      /* the host's callbacks */
+    fmi2CallbackFunctions inner_cb; /* given to pythonfmu: the host's, logger = filter_log */
     char *name;
 } Front;
 
@@ -121,6 +123,20 @@ static void say(const fmi2CallbackFunctions *cb, fmi2String name, fmi2Status sta
     cb->logger(cb->componentEnvironment, name, status, "logStatusFatal", text);
 }
 
+/* pythonfmu calls the logger only while debug logging is on, so a host that instantiates
+ * with loggingOn = fmi2False would never learn why a call failed (a missing host package,
+ * a refused step).  pythonfmu is instantiated with logging on and this filter, its logger,
+ * passes to the host warnings and worse always (as FMI 2.0 FMUs customarily do) and other
+ * messages only while the host asked for logging.  pythonfmu passes each message as a
+ * format without arguments ('%' doubled by the slave), so it is forwarded unchanged. */
+static void filter_log(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                       fmi2String category, fmi2String message, ...)
+{
+    Front *f = env;
+    if (f->cb.logger && (f->logging_on || status != fmi2OK))
+        f->cb.logger(f->cb.componentEnvironment, name, status, category, message);
+}
+
 __attribute__((noinline, cold)) static fmi2Status after_fatal(Front *f, const char *call)
 {
     char message[256];
@@ -172,8 +188,15 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     }
     Front *f = calloc(1, sizeof *f);
     char *copy = strdup(name ? name : "");
-    fmi2Component c = f && copy && cb ? inner.Instantiate(name, type, guid, resources, cb,
-                                                          visible, loggingOn) : NULL;
+    fmi2Component c = NULL;
+    if (f && copy && cb) {
+        f->cb = f->inner_cb = *cb;
+        f->inner_cb.logger = filter_log;
+        f->inner_cb.componentEnvironment = f;
+        f->logging_on = loggingOn;
+        f->name = copy;
+        c = inner.Instantiate(name, type, guid, resources, &f->inner_cb, visible, fmi2True);
+    }
     pending = 0;
     if (!c) {
         free(copy);
@@ -181,8 +204,6 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         return NULL;
     }
     f->inner = c;
-    f->cb = *cb;
-    f->name = copy;
     return f;
 }
 
@@ -206,8 +227,15 @@ void fmi2FreeInstance(fmi2Component c)
 
 typedef const fmi2ValueReference *VRs;
 
-FORWARD(SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]),
-        (f->inner, on, n, cat))
+/* pythonfmu's debug logging stays on (filter_log): only the host's flag changes. */
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[])
+{
+    Front *f = c;
+    if (f->fatal) return after_fatal(f, "fmi2SetDebugLogging");
+    f->logging_on = on;
+    return settle(f, inner.SetDebugLogging(f->inner, fmi2True, on ? n : 0, on ? cat : NULL));
+}
+
 FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean has_tol, fmi2Real tol, fmi2Real t0,
                           fmi2Boolean has_stop, fmi2Real stop),
         (f->inner, has_tol, tol, t0, has_stop, stop))

@@ -102,11 +102,11 @@ class _CallFailed(Exception):
 def check_interface(name: str, fmu, md) -> None:
     """Refuse a project FMU built from another version of its slave than the host imports.
 
-    Python FMUs share the host's ``sys.modules``: when the host can import the project's
-    components (as this master does), an FMU's entry module ``from drillcosim.fmus.x.slave
-    import Cls`` gets the host's class, not the copy in the FMU's resources.  If the FMU's
-    modelDescription was generated from a different variable list, value references would
-    point at other variables; the build's variables are compared with the class's here.
+    Each FMU runs its own carried copy of the components (drillcosim.cosim.build), but the
+    master checks the system's parameters with the host's class of the same component
+    (drillcosim.cosim.system) and the user reads the host's documentation of it: an FMU
+    whose modelDescription was generated from a different variable list is stale.  The
+    build's variables are compared with the class's here.
     """
     cls = project_slave(Path(fmu))
     if cls is None:

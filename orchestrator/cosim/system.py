@@ -34,7 +34,7 @@ A BitRock component gets the default bound |d| <= bit.a (:data:`DEFAULT_LIMITS`)
 from __future__ import annotations
 
 import importlib
-import importlib.util
+import json
 import math
 import re
 import tomllib
@@ -53,7 +53,6 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _CONNECTABLE = ("Real", "Integer", "Boolean")
 _PY_TYPES = {"Real": (float, int), "Integer": (int,), "Boolean": (bool,), "String": (str,)}
 _CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
-_ENTRY = re.compile(r"^from (\S+) import (\w+)$", re.MULTILINE)
 _FIELD = re.compile(r"^(\w+)\.([\w.]+) = ")
 
 DEFAULT_LIMITS = {
@@ -299,19 +298,19 @@ def _check_parameters(where: str, comp: Component, variables: dict, connected: s
 
 
 def project_slave(fmu: Path):
-    """The host's own slave class of a project FMU (its entry module ``from X import Cls``,
-    X importable here), else None: an FMU from elsewhere is checked by its model
-    description only."""
+    """The host's own slave class of a project FMU (the class its manifest,
+    resources/drillcosim_fmu.json, names in the components' package), else None: an FMU
+    from elsewhere is checked by its model description only."""
     try:
         with zipfile.ZipFile(fmu) as z:
-            entry = z.read("resources/slavemodule.txt").decode().strip()
-            found = _ENTRY.search(z.read(f"resources/{entry}.py").decode())
-    except (KeyError, OSError, UnicodeDecodeError, zipfile.BadZipFile):
+            manifest = json.loads(z.read("resources/drillcosim_fmu.json"))
+        module, name = manifest["module"], manifest["class"]
+    except (KeyError, OSError, TypeError, ValueError, zipfile.BadZipFile):
         return None
-    if not found or importlib.util.find_spec(found.group(1).split(".")[0]) is None:
+    if not isinstance(module, str) or not isinstance(name, str):
         return None
     try:
-        cls = getattr(importlib.import_module(found.group(1)), found.group(2), None)
+        cls = getattr(importlib.import_module(f"drillcosim.fmus.{module}"), name, None)
     except ImportError:
         return None
     return cls if hasattr(cls, "variables") and hasattr(cls, "make_stepper") else None

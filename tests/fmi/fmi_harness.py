@@ -24,7 +24,7 @@ def has_front(fmu: str) -> bool:
 class Instance:
     """One FMU instance; ``call(name, *args)`` -> (status, value, [(status, message)])."""
 
-    def __init__(self, fmu: str, unzip_dir: str, name: str = "probe"):
+    def __init__(self, fmu: str, unzip_dir: str, name: str = "probe", logging_on: bool = True):
         md = self.md = read_model_description(fmu)
         self.vars = {v.name: v for v in md.modelVariables}
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
@@ -39,7 +39,7 @@ class Instance:
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = callbacks
-        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=logging_on)
 
     def vr(self, *names: str) -> list[int]:
         return [self.vars[n].valueReference for n in names]

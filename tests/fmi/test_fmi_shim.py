@@ -222,3 +222,27 @@ def test_cc_naming_no_compiler_is_a_build_error(tmp_path, monkeypatch):
     monkeypatch.setenv("CC", "no-such-compiler-xyz")
     with pytest.raises(BuildError, match="CC = 'no-such-compiler-xyz' is not an executable"):
         build_fmu(HERE / "toy_mass.py", tmp_path)
+
+
+_LOGGING_OFF = _PROLOGUE + """
+fmu, unzip = sys.argv[2], extract(sys.argv[2])
+out = []
+for k, (at_start, later) in enumerate([(False, None), (False, True), (True, False)]):
+    inst = Instance(fmu, unzip, f"q{k}", logging_on=at_start)
+    if later is not None:
+        inst.call("setDebugLogging", later, [])
+    for call in (("setupExperiment", None, 0.0), ("enterInitializationMode",),
+                 ("exitInitializationMode",)):
+        inst.call(*call)
+    status, _, log = inst.call("doStep", 5.0, 0.1)   # off the FMU's time: refused
+    out.append([status, [s for s, _ in log]])
+    inst.call("freeInstance")
+print(json.dumps(out))
+"""
+
+
+def test_errors_reach_the_host_with_logging_off(toy_fmus):
+    """pythonfmu logs nothing while debug logging is off; the front keeps it on and passes
+    warnings and worse to the host whatever its loggingOn (FMI 2.0 fmi2Instantiate)."""
+    runs = _run(_LOGGING_OFF, toy_fmus["toy_mass"])
+    assert runs == [[3, [3]], [3, [3]], [3, [3]]], runs
