@@ -1,8 +1,9 @@
 """FMI 2.0 co-simulation slave plumbing shared by the components (pythonfmu 0.7).
 
 A component's slave derives from :class:`SteppedSlave`, lists its interface as a tuple of
-:class:`Var` and builds its stepper (contract: :class:`Stepper`) in ``make_stepper`` at
-exitInitializationMode; registration, value exchange and every FMI call's answer are here.
+:class:`Var` and builds its stepper (contract: :class:`Stepper`) in ``make_stepper`` on
+entering initialization mode, so that the outputs read there are the initial ones;
+registration, value exchange and every FMI call's answer are here.
 
 The answers follow the FMI 2.0 co-simulation state machine (sec. 4.2.4).  pythonfmu 0.7
 answers a returned call with fmi2OK, ``do_step`` returning False with fmi2Discard and an
@@ -244,9 +245,11 @@ class SteppedSlave(Fmi2Slave):
 
     Lifecycle: ``__init__`` only registers variables at their start values (pythonfmu
     instantiates the class at build time to read them, and on fmi2Instantiate / fmi2Reset,
-    so a reset slave is a new one); exitInitializationMode builds the stepper (grids, numba
-    warm-up); doStep checks state, time and inputs, then steps.  Value references follow
-    the order of ``variables``.  All state lives on the instance.
+    so a reset slave is a new one); enterInitializationMode builds the stepper (grids, numba
+    warm-up), again after each parameter set in initialization mode, and
+    exitInitializationMode refuses a build that failed; doStep checks state, time and
+    inputs, then steps.  Value references follow the order of ``variables``.  All state
+    lives on the instance.
     """
 
     variables: ClassVar[tuple[Var, ...]] = ()
@@ -261,6 +264,7 @@ class SteppedSlave(Fmi2Slave):
         self._inputs_unchecked = True   # inputs not yet checked finite (see do_step)
         self._y = np.array([float(v.start) for v in self.variables if v.causality == "output"])
         self._stepper = None
+        self._build_failure: str | None = None   # why the last build failed (see _build)
         self._shim = _shim_status(self.resources, type(self).__name__)
         self._error: str | None = None   # the first refused call (error state)
         self._t, self._t_low = 0.0, 0.0   # the FMU's time, compensated (Neumaier) sum
@@ -381,6 +385,8 @@ class SteppedSlave(Fmi2Slave):
                 self._inputs_unchecked = True
             else:
                 self._params[key] = cast(value)
+        if fixed and self._state == INITIALIZATION:
+            self._build()
 
     def get_real(self, vrs):
         if self._gettable:
@@ -447,7 +453,7 @@ class SteppedSlave(Fmi2Slave):
     # --- lifecycle ----------------------------------------------------------------------
 
     def make_stepper(self, params: dict[str, Any]) -> Stepper:
-        """Build the stepper from the parameter values (called in exitInitializationMode)."""
+        """Build the stepper from the parameter values (called in initialization mode)."""
         raise NotImplementedError(f"{type(self).__name__} must implement make_stepper")
 
     def _bind(self, stepper) -> str | None:
@@ -471,21 +477,31 @@ class SteppedSlave(Fmi2Slave):
             return self._refuse("fmi2SetupExperiment", f"startTime = {start_time!r} is not finite")
         self._t, self._t_low = float(start_time), 0.0
 
+    def _build(self) -> None:
+        """Build and bind the stepper from the parameters set so far, keeping the cause of a
+        failure for exitInitializationMode.  Every output is an initial unknown (initial =
+        "calculated", listed in ModelStructure/InitialUnknowns), which FMI 2.0 (sec. 2.2.7,
+        4.2.4) computes in initialization mode: a master reading the outputs there gets the
+        initial outputs, not the declared start values (fmpy's container FMU transfers its
+        connections there and not again before its first step).  After a failed build the
+        outputs keep their previous values."""
+        try:
+            self._build_failure = self._bind(self.make_stepper(dict(self._params)))
+        except Exception as exc:
+            self._build_failure = f"{type(exc).__name__}: {exc}"
+
     def enter_initialization_mode(self):
         if self._allowed("fmi2EnterInitializationMode", (INSTANTIATED,)):
             self._enter(INITIALIZATION)
+            self._build()
 
     def exit_initialization_mode(self):
-        """Build the stepper; a parameter it rejects is a refused call (error state)."""
+        """A parameter the stepper rejected (its last build) is a refused call (error state)."""
         call = "fmi2ExitInitializationMode"
         if not self._allowed(call, (INITIALIZATION,)):
             return
-        try:
-            cause = self._bind(self.make_stepper(dict(self._params)))
-        except Exception as exc:
-            cause = f"{type(exc).__name__}: {exc}"
-        if cause is not None:
-            return self._refuse(call, cause)
+        if self._build_failure is not None:
+            return self._refuse(call, self._build_failure)
         self._enter(STEPPING)
 
     def terminate(self):

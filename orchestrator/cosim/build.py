@@ -14,7 +14,7 @@ rewrites modelDescription.xml from the slave's declared variables:
    expected set of variables".  One ``Unknown`` per output is added (no
    ``dependencies`` attribute: may depend on every parameter and input start).
 2. ModelStructure/Outputs gets ``dependencies=""``: outputs change only in
-   exitInitializationMode and doStep (see drillcosim.fmus.common.fmi), so no output depends
+   initialization mode and doStep (see drillcosim.fmus.common.fmi), so no output depends
    directly on an input at the same communication point.  pythonfmu's bare
    ``Unknown`` claims dependence on every input, i.e. an algebraic loop for masters
    that check.

@@ -42,13 +42,30 @@ def errors(slave):
     return [m.msg for m in slave.log_queue if m.status == Fmi2Status.error]
 
 
-def test_init_is_cheap_and_start_values_are_the_declared_ones():
+def start(cls, name):
+    return next(v.start for v in cls.variables if v.name == name)
+
+
+def test_instantiate_is_cheap_and_initialization_mode_gives_the_initial_outputs():
     slave = ToyMass(instance_name="m")
-    assert slave._stepper is None   # nothing built before exitInitializationMode
+    assert slave._stepper is None   # nothing built before enterInitializationMode
     slave.enter_initialization_mode()
-    assert slave.get_real([vr(slave, "m"), vr(slave, "x")]) == [2.0, 0.0]
-    assert slave.get_integer([vr(slave, "n_sub")]) == [1]
+    assert slave.get_real([vr(slave, "m"), vr(slave, "x")]) == [start(ToyMass, "m"),
+                                                                 start(ToyMass, "x0")]
+    slave.set_real([vr(slave, "x0")], [0.25])   # a parameter set there rebuilds the stepper
+    assert slave.get_real([vr(slave, "x")]) == [0.25]
+    assert slave.get_integer([vr(slave, "n_sub")]) == [start(ToyMass, "n_sub")]
     assert errors(slave) == []
+
+
+def test_a_parameter_corrected_in_initialization_mode_is_accepted():
+    slave = ToyFail(instance_name="fail")
+    slave.set_string([vr(slave, "mode")], ["explode"])
+    slave.setup_experiment(0.0)
+    slave.enter_initialization_mode()   # the build from mode = "explode" fails
+    slave.set_string([vr(slave, "mode")], [start(ToyFail, "mode")])
+    slave.exit_initialization_mode()
+    assert errors(slave) == [] and slave.do_step(0.0, 0.1) is True
 
 
 def test_step_maps_inputs_and_outputs_onto_the_stepper():
