@@ -11,6 +11,8 @@ The public API (every name is imported on first use, so ``import drillcosim`` is
     fmus = dc.build_fmus("build/fmus")                 # the FMUs, validated
     path = dc.write_system_file(dc.system_description(system, "build/fmus", 10.0), "ast.toml")
     run = dc.cosimulate(path, out_dir="results/ast")   # the master; streams the record to disk
+    jacobi = dc.system_description(system, "build/fmus", 10.0, algorithm="jacobi")
+    one = dc.build_drillstring(dc.write_system_file(jacobi, "j.toml"), "build")  # one FMU
     print(run.status, run.verdict)
     record = dc.read_results("results/ast")
     kpis = dc.run_kpis(record, system.bitrock.bit.a, t_start=5.0)
@@ -35,6 +37,7 @@ _LAZY = {
     "run_kpis": "drillcosim.analysis.operating_point",
     "cycle_kpis": "drillcosim.analysis.lumped_kpis",
     "run_study": "drillcosim.studies.runner", "resolve_spec": "drillcosim.studies.builtin",
+    "build_drillstring": "drillcosim.cosim.container",
 }
 _RENAMED = {"cosimulate": ("drillcosim.cosim.master", "simulate"),
             "build_fmus": ("drillcosim.cosim.build", "build_all")}

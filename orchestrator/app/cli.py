@@ -30,8 +30,12 @@ def _cmd_demo(args) -> int:
 
 def _cmd_fmus_build(args) -> int:
     from drillcosim.cosim.build import build_all
-    for p in build_all(Path(args.out)):
+    out = Path(args.out)
+    for p in build_all(out):
         print(p)
+    if args.drillstring is not None:
+        from drillcosim.cosim.container import build_drillstring, write_default_system
+        print(build_drillstring(args.drillstring or write_default_system(out), out))
     return 0
 
 
@@ -130,8 +134,12 @@ def _add_commands(sub, common) -> None:
 
     fsub = add(sub, "fmus", "FMU tools").add_subparsers(dest="fmus_command", required=True,
                                                        parser_class=_Parser)
-    b = add(fsub, "build", "build the three component FMUs (validated)")
+    b = add(fsub, "build", "build the component FMUs (validated)")
     b.add_argument("--out", default="build/fmus", help="output folder")
+    b.add_argument("--drillstring", nargs="?", const="", default=None, metavar="SYSTEM.toml",
+                   help="also pack DrillString.fmu: the chapter-5 drill string of a system "
+                   "file (algorithm = \"jacobi\") as one FMU; without SYSTEM.toml the AST "
+                   "model at the nominal point, written to OUT/DrillString.toml")
     b.set_defaults(func=_cmd_fmus_build)
 
     p = add(sub, "run", "run a system description file with the master")
