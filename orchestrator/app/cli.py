@@ -35,13 +35,20 @@ def _cmd_fmus_build(args) -> int:
     return 0
 
 
+def _cmd_ssp_export(args) -> int:
+    from drillcosim.cosim.ssp import export_ssp, open_system
+    with open_system(args.system) as system:
+        print(export_ssp(system, Path(args.out)))
+    return 0
+
+
 def _cmd_run(args) -> int:
     from drillcosim.cosim.master import simulate
-    from drillcosim.cosim.system import load_system
+    from drillcosim.cosim.ssp import open_system
 
-    system = load_system(args.system)
     out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
-    result = simulate(system, progress=not args.quiet, out_dir=out)
+    with open_system(args.system) as system:   # an SSP package's FMUs live for the run
+        result = simulate(system, progress=not args.quiet, out_dir=out)
     print(f"{result.status}: {result.rows} rows -> {out}")
     print(f"verdict: {result.verdict}")
     if not result.ok:
@@ -134,8 +141,16 @@ def _add_commands(sub, common) -> None:
     b.add_argument("--out", default="build/fmus", help="output folder")
     b.set_defaults(func=_cmd_fmus_build)
 
-    p = add(sub, "run", "run a system description file with the master")
-    p.add_argument("system", help="system TOML file")
+    ssub = add(sub, "ssp", "SSP 1.0 packages").add_subparsers(dest="ssp_command", required=True,
+                                                             parser_class=_Parser)
+    e = add(ssub, "export", "write a system file as an SSP package (its FMUs, structure, "
+                          "parameter values and run settings)")
+    e.add_argument("system", help="system TOML file (or SSP package)")
+    e.add_argument("out", help="the SSP package to write (.ssp)")
+    e.set_defaults(func=_cmd_ssp_export)
+
+    p = add(sub, "run", "run a system description file or SSP package with the master")
+    p.add_argument("system", help="system TOML file or SSP package (.ssp)")
     p.add_argument("--out", default=None, help="output folder (default results/<system>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", dest="plots", action="store_false",

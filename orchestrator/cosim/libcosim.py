@@ -28,19 +28,22 @@ from drillcosim.cosim.records import RecordError, Recorder, RunResult
 from drillcosim.cosim.system import System, load_system
 
 
-def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING") -> RunResult:
+def simulate_libcosim(system: System | str | Path, log_level: str = "WARNING",
+                      package=None) -> RunResult:
     """Run ``system`` with libcosim's fixed-step (Jacobi) algorithm; return the record on
     t_1 .. t_N (status "failed" and the rows so far if a step fails).
 
     ``log_level`` sets libcosim's (process-wide) log level: TRACE, DEBUG, INFO,
-    WARNING, ERROR or FATAL.
+    WARNING, ERROR or FATAL.  With ``package``, the SSP package ``system`` was read from
+    (:mod:`drillcosim.cosim.ssp`), libcosim's SSP loader reads the components, their
+    values and the connections from the package instead.
     """
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 
     system = _checked(system)
     init_numba_in_host()
     log_output_level(CosimLogLevel[log_level])
-    execution, observer, index, variables = _execution(system)
+    execution, observer, index, variables = _execution(system, package)
     status, message, recorder = _steps(system, execution, observer, index, variables)
     columns = recorder.columns()
     return RunResult(time=columns.pop("time"), values=columns, status=status, message=message,
@@ -65,23 +68,39 @@ def _checked(system) -> System:
     return system
 
 
-def _execution(system: System):
-    """libcosim's execution with the components, their start values and the connections;
-    returns (execution, last-value observer, slave index by name, variables by name)."""
+def _execution(system: System, package=None):
+    """libcosim's execution with the components, their start values and the connections,
+    given one by one or read by libcosim's SSP loader from ``package``; returns (execution,
+    last-value observer, slave index by name, variables by name)."""
     from fmpy import read_model_description
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
 
-    execution = CosimExecution.from_step_size(round(system.macro_step * 1e9))
+    h_ns = round(system.macro_step * 1e9)
+    if package is None:
+        execution = CosimExecution.from_step_size(h_ns)
+    else:
+        execution = CosimExecution.from_ssp_file(str(package), h_ns)
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
+    variables = {c.name: {v.name: v for v in read_model_description(str(c.fmu)).modelVariables}
+                 for c in system.components}
+    if package is None:
+        index = _add_system(execution, system, variables)
+    else:
+        index = {c.name: execution.slave_index_from_instance_name(c.name) for c in system.components}
+    return execution, observer, index, variables
+
+
+def _add_system(execution, system: System, variables: dict) -> dict[str, int]:
+    """Add the components with their start values and the connections to ``execution``;
+    returns the slave index by component name."""
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
     setter = dict(Real=execution.real_initial_value, Integer=execution.integer_initial_value,
                   Boolean=execution.boolean_initial_value, String=execution.string_initial_value)
-    index, variables = {}, {}
+    index = {}
     for comp in system.components:
-        md = read_model_description(str(comp.fmu))
-        variables[comp.name] = {v.name: v for v in md.modelVariables}
         index[comp.name] = execution.add_local_slave(
             CosimLocalSlave(fmu_path=str(comp.fmu), instance_name=comp.name))
         for name, value in comp.parameters.items():
@@ -93,7 +112,7 @@ def _execution(system: System):
         src = variables[c.source[0]][c.source[1]]
         dst = variables[c.target[0]][c.target[1]]
         connect[src.type](index[c.source[0]], src.valueReference, index[c.target[0]], dst.valueReference)
-    return execution, observer, index, variables
+    return index
 
 
 def _steps(system: System, execution, observer, index, variables):
