@@ -134,11 +134,14 @@ def export_ssp(system: System | str | Path, out) -> Path:
     _check_schema(etree.fromstring(ssd), "SystemStructureDescription.xsd", f"{out}: {SSD}")
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".partial")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr(SSD, ssd)
-        for fmu, name in resources.items():
-            z.write(fmu, name)
-    partial.replace(out)
+    try:
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr(SSD, ssd)
+            for fmu, name in resources.items():
+                z.write(fmu, name)
+        partial.replace(out)
+    finally:
+        partial.unlink(missing_ok=True)
     return out
 
 

@@ -18,7 +18,8 @@ from drillcosim.app.cli import main
 from drillcosim.cosim.build import build_fmu
 from drillcosim.cosim.master import simulate
 from drillcosim.cosim.records import read_results
-from drillcosim.cosim.ssp import NS, SSD, SspError, open_ssp, simulate_ssp_fmpy, simulate_ssp_libcosim
+from drillcosim.cosim.ssp import (NS, SSD, SspError, export_ssp, open_ssp, simulate_ssp_fmpy,
+                                  simulate_ssp_libcosim)
 from drillcosim.cosim.system import load_system
 from drillcosim.presets import chapter5
 from drillcosim.systems.chapter5 import system_description, write_system_file
@@ -135,6 +136,16 @@ def test_fmpy_and_libcosim_refuse_gauss_seidel(files):
         simulate_ssp_fmpy(package)
     with pytest.raises(ValueError, match="libcosim's fixed-step algorithm is Jacobi"):
         simulate_ssp_libcosim(package)
+
+
+def test_text_xml_cannot_hold_is_refused_on_export(files, tmp_path):
+    paths, _ = files
+    system = load_system(paths["gains"])
+    g1 = dataclasses.replace(system.components[0], parameters={"label": "bell \x07"})
+    with pytest.raises(SspError, match=r"components.g1.parameters.label = 'bell \\x07': XML 1.0"):
+        export_ssp(dataclasses.replace(system, components=(g1, *system.components[1:])),
+                   tmp_path / "bell.ssp")
+    assert list(tmp_path.iterdir()) == []   # neither the package nor a partial file
 
 
 def _rewrite(package: Path, out: Path, old: str, new: str) -> Path:
