@@ -254,12 +254,15 @@ def build_fmu(slave_script, dest_dir) -> Path:
         staged += [stage / REQUIREMENTS_FILE, stage / MANIFEST]
         entry = stage / f"{carried}_fmu.py"
         entry.write_text(_ENTRY.format(ident=ident, module=entry_import, host=f"{carried}_host"))
+        # The builder imports the entry from the stage; the same FMU run in this process
+        # has the carried modules loaded from its resources (with its own pythonfmu
+        # runtime, which the builder does not recognize): set them aside meanwhile.
+        loaded = _take_modules(carried, entry_import)
         try:
             fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged))
         finally:
-            for name in list(sys.modules):   # a rebuild in this process must not see stale code
-                if name.startswith(carried) or name == entry_import:
-                    del sys.modules[name]
+            _take_modules(carried, entry_import)   # the build's imports: not for later runs
+            sys.modules.update(loaded)
             while str(stage) in sys.path:
                 sys.path.remove(str(stage))
     _rewrite(fmu, cls.variables, carried if module is not None else "drillcosim/fmus")
@@ -271,6 +274,13 @@ def build_fmu(slave_script, dest_dir) -> Path:
     if problems:
         raise BuildError(f"{fmu} does not validate:\n" + "\n".join(problems))
     return fmu
+
+
+def _take_modules(carried: str, entry_import: str) -> dict:
+    """Remove from sys.modules and return the modules of a carried package (its entry and
+    host check included) or the entry's import."""
+    names = [n for n in sys.modules if n.startswith(carried) or n == entry_import]
+    return {n: sys.modules.pop(n) for n in names}
 
 
 def carried_name(ident: str, tree: Path) -> str:
