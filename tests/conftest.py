@@ -20,3 +20,20 @@ def interrupt_on_call(monkeypatch):
 
         monkeypatch.setattr(module, name, wrapped)
     return install
+
+
+@pytest.fixture
+def adapter():
+    """adapter(slave_class, values={}) -> (stepper, u): the FMU's stepper adapter built in
+    this process as exitInitializationMode builds it (make_stepper), at the slave's
+    parameter defaults updated with ``values``, and its input vector at the input start
+    values updated the same way (other keys of ``values`` are ignored)."""
+    import numpy as np
+
+    def build(slave_class, values=None):
+        values = values or {}
+        slave = slave_class(instance_name="adapter")
+        params = {k: values.get(k, v) for k, v in slave._params.items()}
+        u = [float(values.get(n, x)) for n, x in zip(slave._input_names, slave._u.tolist())]
+        return slave.make_stepper(params), np.array(u)
+    return build

@@ -7,8 +7,8 @@ B_F, M_BHA; Theta = 0 switches the spatial friction off), W_bs (AST: the submerg
 weight of the section below the tool; the upper one comes with the pipe's W_L), the
 internal step dt and the initial state.  Inputs and outputs as the chapter-5 BHA FMU,
 plus the stabilizer forces lambda_T_* and the block sweeps of the last contact solve.
-The pipe's W_L, T_L and the bit-rock law are held over the macro step (sub-stepped in
-whole internal steps dt).
+The pipe's W_L, T_L and the bit-rock law are held over the macro step (sub-steps of at
+most the internal step dt, :class:`Substeps`).
 """
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ import numpy as np
 from .kernels import ast_omega_L, ast_phi_L
 from .params import BHAParams
 from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
-from .spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
-                                  lumped_matrices)
+from .spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, delassus, disc_radii,
+                      lumped_matrices)
 from .stabilizer_params import StabilizerParams
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
@@ -39,9 +39,12 @@ class LumpedBHAComponent:
         st = build_params(StabilizerParams, params)
         self.dt = params["dt"]
         self.substeps = Substeps("bha_ast", self.dt)
+        self.min_step = self.substeps.min_step
         self.ast = p.model == "AST"
         self.W_bs = params["W_bs"]
         self.Minv, self.Wc, self.G = lumped_matrices(p, st.R, self.dt)
+        self._G_short = self.G.copy()   # the Delassus matrix of a shorter step (_delassus)
+        self._short = self.dt
         self.rho_1, self.rho_2 = disc_radii(p.model, st, p.g)
         lam_T = [params[f"lambda_T_{k}_init"] for k in ("a", "t", "ba", "bt")]
         if self.ast:
@@ -60,25 +63,25 @@ class LumpedBHAComponent:
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
-        p = self.p
+        p, G = self.p, self._delassus(length)
         W_L, T_L, W_c, T_c, W_f_max, f_ratio = u.tolist()
         for j in range(m):
             if self.ast:
                 sweeps, ok = ast_lumped_step(
-                    self.dt, self.Minv, self.Wc, self.G, p.alpha, p.K_b, p.D_b, p.D_phi_a,
+                    length, self.Minv, self.Wc, G, p.alpha, p.K_b, p.D_b, p.D_phi_a,
                     p.D_phi_b, self.W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, self.rho_1,
                     self.rho_2, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q, self.u,
                     self.lam, self.H, self.gam)
             else:
                 sweeps, ok = bm_lumped_step(
-                    self.dt, self.Minv, self.Wc, self.G, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
+                    length, self.Minv, self.Wc, G, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
                     f_ratio, self.rho_1, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q,
                     self.u, self.lam, self.H, self.gam)
             self.sweeps = int(sweeps)
-            where = f"bha_ast ({p.model}, lumped) at t = {t + j * self.dt!r} s"
+            where = f"bha_ast ({p.model}, lumped) at t = {t + j * length!r} s"
             if not ok:
                 return False, (f"{where}: contact solve (wear-flat and stabilizer laws) not "
                                f"converged in {sweeps} sweeps with W_L = {W_L!r}, T_L = {T_L!r}, "
@@ -88,6 +91,16 @@ class LumpedBHAComponent:
                 return False, f"{where}: non-finite state q = {self.q!r}, u = {self.u!r}"
         self._write_outputs()
         return True, ""
+
+    def _delassus(self, length: float) -> np.ndarray:
+        """The Delassus matrix G = length Wc^T M^-1 Wc of a sub-step: the internal step's,
+        or one written in place when the sub-step changes (nothing allocated per step)."""
+        if length == self.dt:
+            return self.G
+        if length != self._short:
+            delassus(length, self.Minv, self.Wc, self._G_short)
+            self._short = length
+        return self._G_short
 
     def _write_outputs(self):
         q, u, lam, a = self.q, self.u, self.lam, self.p.alpha

@@ -5,9 +5,10 @@ Inputs: W_L, T_L (pipe -> BHA), W_c, T_c and the wear-flat bounds W_f_max, f_rat
 kinematics V_b, Omega_b, U_b, Phi_b (BHA -> bit-rock), the realized wear-flat force and
 torque W_f, T_f, the interface positions U_L, Phi_L and the prox iteration count.  The
 implicit Moreau step with the prox (5.36-5.41) is solved here, with the bounds held over
-the macro step (sub-stepped in whole internal steps dt).  The initial state (U_b = Phi_b
-= 0) is given by V_init, Omega_init, U_L_init (AST spring, C.10), W_f_init, T_f_init
-(the steady state of Appendix C.1 plus the master's perturbation).
+the macro step (sub-steps of at most the internal step dt, :class:`Substeps`).  The
+initial state (U_b = Phi_b = 0) is given by V_init, Omega_init, U_L_init (AST spring,
+C.10), W_f_init, T_f_init (the steady state of Appendix C.1 plus the master's
+perturbation).
 
 Coupling to the pipe (parameter ``coupling``):
 
@@ -70,6 +71,7 @@ class BHAComponent:
         self.Z_t = check_range("bha.Z_t", params["Z_t"], 0.0, lo_open=self.wave)
         self.dt = params["dt"]
         self.substeps = Substeps("bha_ast", self.dt)
+        self.min_step = self.substeps.min_step
         V = params["V_init"]
         self.bha = BHAStepper(p, V_b=V, V_L=V, Omega_b=params["Omega_init"],
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
@@ -78,11 +80,11 @@ class BHAComponent:
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
         try:
-            self.bha.advance(self.dt, u, m, self.wave, self.Z_a, self.Z_t)
+            self.bha.advance(length, u, m, self.wave, self.Z_a, self.Z_t)
         except BHAStepError as err:
             return False, str(err)
         return True, ""

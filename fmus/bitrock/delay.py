@@ -156,6 +156,11 @@ class DelayHistory:
         """Total moves of the look-up pointer since the start (at most one per sample)."""
         return int(self.idx[2])
 
+    def min_step(self) -> float:
+        """The shortest step whose samples over the current delay t_n fit the buffer:
+        t_n / (capacity - 2) (a delay of t_n / h samples plus the two that bracket it) [s]."""
+        return self.t_n / (self.ring_t.shape[0] - 2)
+
     def step(self, t: float, phi_b: float, u_b: float) -> tuple[float, float]:
         """Record the bit's state at time t; return (t_n, d_n)."""
         status = delay_step(t, phi_b, u_b, self.blade_angle, self.ring_t, self.ring_phi,

@@ -8,8 +8,10 @@ depth of cut d, W_b, T_b (5.7), MSE, layer index k* and engagement Z_b (4.8).
 Rock: homogeneous (epsilon, sigma, mu), or layered with ``layers`` a JSON list of
 {"thickness": m, "epsilon": Pa, "sigma": Pa, "mu": -} objects, top first (the last one
 may omit its thickness: unbounded).  The initial state is steady drilling at V_ss,
-Omega_ss (C.5) with the bit at depth U_ss.  A macro step is a whole number of internal
-steps dt; inside it the velocities are held and the positions extrapolated with them.
+Omega_ss (C.5) with the bit at depth U_ss.  A macro step h is taken in sub-steps of at
+most the internal step dt (:class:`Substeps`: k steps dt for h = k dt, else ceil(h / dt)
+equal sub-steps); inside it the velocities are held and the positions extrapolated with
+them.
 Delay model: ``backward`` chooses what backward rotation does (drillcosim.fmus.bitrock.stepper):
 "stop" refuses the step (fmi2Discard), "no_cut" cuts nothing behind the cut front.
 """
@@ -60,20 +62,23 @@ class BitRockComponent:
         self.substeps = Substeps("bitrock", self.dt)
         self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"], U_0=params["U_ss"],
                                  backward=params["backward"])
+        # the delay's history is a time grid too: it must hold the initial delay
+        self.min_step = (self.substeps.min_step if self.br.transport else
+                         max(self.substeps.min_step, self.br.delay.min_step()))
         self.y = self.br.y   # the stepper's output vector is the component's
         warm_up(self, self.dt, np.array([params["V_ss"], params["Omega_ss"], params["U_ss"],
                                          0.0, 0.0, 0.0]))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
         try:
-            done, status = self.br.advance(self.dt, u, m)
+            done, status = self.br.advance(length, u, m)
         except (DelayHistoryTooShort, SubstepBoundError) as err:
             return False, str(err)
         if status == BR_BACKWARD:
-            return False, (f"bitrock at t = {t + (done - 1) * self.dt!r} s: backward rotation, "
+            return False, (f"bitrock at t = {t + (done - 1) * length!r} s: backward rotation, "
                            f"the bit {self.br.lag:.3g} rad behind its cut front (excluded by "
                            f"the laws 2.6 / 4.9; backward = 'no_cut' cuts nothing there)")
         return True, ""

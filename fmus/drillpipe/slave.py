@@ -4,8 +4,9 @@ Inputs V_L, Omega_L (interface velocities, BHA -> pipe) and the rig's H_0, Omega
 outputs W_L, T_L (5.43, pipe -> BHA), surface torque T_0 and hook speed V_0.  The
 initial state is the steady state of Appendix C.1 given by the parameters V_ss (uniform
 axial velocity), H_ss (hook-load), Omega_ss (rotation) and T0_ss (surface torque), which
-the master computes (:mod:`drillcosim.solvers.steady_state`).  A macro step is a whole number
-of PDE steps dt, taken with the inputs held.
+the master computes (:mod:`drillcosim.solvers.steady_state`).  A macro step h is taken with
+the inputs held in sub-steps of at most the PDE step dt (:class:`Substeps`: k steps dt for
+h = k dt, else ceil(h / dt) equal sub-steps at a smaller Courant number).
 """
 from __future__ import annotations
 
@@ -28,15 +29,16 @@ class PipeComponent:
                                                   params["Omega_ss"], params["T0_ss"])
         self.y = self.pipe.y   # the stepper's output vector is the component's
         self.substeps = Substeps("drillpipe", self.pipe.grid.dt)
+        self.min_step = self.substeps.min_step
         warm_up(self, self.pipe.grid.dt, np.array([params["V_ss"], params["Omega_ss"],
                                                    params["H_ss"], params["Omega_ss"]]))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
         try:
-            self.pipe.advance(u, m)
+            self.pipe.advance(u, m, length)
         except NonFiniteStateError as err:
             return False, str(err)
         return True, ""

@@ -18,7 +18,8 @@ class PipeStepper:
     """Drill pipe of chapter 5 on a :class:`PipeGrid`, advanced by :func:`kernels.pipe_step`.
 
     The invariants alpha_a, beta_a (N_a + 1 nodes) and alpha_t, beta_t (N_t + 1 nodes) are
-    allocated once.  Time is t = t0 + n dt from the step counter n.  The latest outputs
+    allocated once.  Time is t = t0 + n dt from the step counter n (restarted from the
+    current time when the step length changes, :meth:`advance`).  The latest outputs
     W_L, T_L (to the BHA), T_0, V_0 (to the rig) and the incoming invariants at x = L are
     the vector ``y`` (:func:`kernels.write_outputs`; also properties), valid from
     construction on.
@@ -41,6 +42,8 @@ class PipeStepper:
         g = self.grid
         self._constants = np.array([g.C_a, g.C_t, g.dt, params.k_a, params.k_t, params.Z_a,
                                     params.Z_t])
+        self._short = self._constants.copy()   # the constants of a shorter step (constants())
+        self._dt = g.dt   # length of the steps counted by n
         self.y = np.empty(6)
         self._u = np.empty(4)
         self._read_outputs()
@@ -85,7 +88,7 @@ class PipeStepper:
     @property
     def t(self) -> float:
         """Time of the current level, t0 + n dt [s]."""
-        return self.t0 + self.n * self.grid.dt
+        return self.t0 + self.n * self._dt
 
     def step(self, V_L: float, Omega_L: float, H_0: float, Omega_0: float):
         """Advance one dt with the interface velocities and rig inputs at the new time.
@@ -97,11 +100,32 @@ class PipeStepper:
         self.advance(self._u, 1)
         return self.W_L, self.T_L, self.T_0, self.V_0
 
-    def advance(self, u: np.ndarray, m: int) -> None:
-        """m steps with the inputs u = (V_L, Omega_L, H_0, Omega_0) held
-        (:func:`kernels.pipe_steps`); raises NonFiniteStateError as :meth:`step`."""
-        done = kernels.pipe_steps(m, self.alpha_a, self.beta_a, self.alpha_t, self.beta_t, u,
-                                  self._constants, self.y)
+    def constants(self, dt: float) -> np.ndarray:
+        """The constants (C_a, C_t, dt, k_a, k_t, Z_a, Z_t) of :func:`kernels.pipe_steps`
+        for steps of length dt <= grid.dt: the grid's for dt = grid.dt, else with the
+        Courant numbers C_i dt / grid.dt (5.35 on the same grid), written in place when dt
+        changes (a master repeating its macro step allocates nothing)."""
+        if dt == self.grid.dt:
+            return self._constants
+        c = self._short
+        if c[2] != dt:
+            if not 0.0 < dt < self.grid.dt:   # a longer step has a Courant number above 1
+                raise ValueError(f"{self.component}: step dt = {dt!r} s is outside the allowed "
+                                 f"range (0, {self.grid.dt!r}] s of the grid")
+            scale = dt / self.grid.dt
+            c[0], c[1], c[2] = self.grid.C_a * scale, self.grid.C_t * scale, dt
+        return c
+
+    def advance(self, u: np.ndarray, m: int, dt: float | None = None) -> None:
+        """m steps of length dt (default grid.dt; at most grid.dt, :meth:`constants`) with
+        the inputs u = (V_L, Omega_L, H_0, Omega_0) held (:func:`kernels.pipe_steps`);
+        raises NonFiniteStateError as :meth:`step`."""
+        dt = self.grid.dt if dt is None else dt
+        c = self.constants(dt)
+        if dt != self._dt:
+            self.t0, self.n, self._dt = self.t, 0, dt
+        done = kernels.pipe_steps(m, self.alpha_a, self.beta_a, self.alpha_t, self.beta_t, u, c,
+                                  self.y)
         if done == m:
             self.n += m
             return
@@ -109,7 +133,7 @@ class PipeStepper:
             bad = ", ".join(f"{k} = {v!r}" for k, v in zip(self.inputs, u.tolist())
                             if not math.isfinite(v))
             raise NonFiniteStateError(f"{self.component}: input {bad} at "
-                                      f"t = {self.t + self.grid.dt:.9g} s (step {self.n + 1})")
+                                      f"t = {self.t + dt:.9g} s (step {self.n + 1})")
         self.n += done + 1
         self._check_state()
         out = tuple(self.y[:4].tolist())
