@@ -199,6 +199,7 @@ stepping on a grid differ by a few ulp; one summing t += h drifts (measured for 
 
 _TIME_ROUND = 8 * 2.0 ** -52
 _INF = math.inf
+_ANY_STEP = math.ulp(0.0)   # the smallest positive double: a step >= it is a step > 0
 
 _NO_SAVED_STATE = ("saved FMU state is not supported (canGetAndSetFMUstate and "
                    "canSerializeFMUstate are false)")
@@ -462,6 +463,7 @@ class SteppedSlave(Fmi2Slave):
             return (f"stepper {type(stepper).__name__}.y must be a float64 array of shape "
                     f"{self._y.shape}, got {y!r}")
         self._stepper, self._y = stepper, y
+        self._min_step = float(getattr(stepper, "min_step", _ANY_STEP))
         return _non_finite("output", self._output_names, y.tolist())
 
     def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):
@@ -492,18 +494,30 @@ class SteppedSlave(Fmi2Slave):
         if self._allowed("fmi2Terminate", (STEPPING, STEP_FAILED)):
             self._enter(TERMINATED)
 
+    _min_step = _ANY_STEP
+    """The shortest communication step: the stepper's ``min_step`` if it has one (the
+    shortest step its grids resolve, e.g. drillcosim.fmus.common.substeps.Substeps), else
+    any step > 0."""
+
+    def _step_range(self) -> str:
+        """The allowed communication steps, as the refusal names them."""
+        if self._min_step == _ANY_STEP:
+            return "(0, inf) s"
+        return f"[{self._min_step!r}, inf) s (the shortest step this FMU's grids resolve)"
+
     def _refuse_step(self, t: float, dt: float) -> bool:
-        """Refuse a doStep in the wrong state or off the FMU's time (the test is in
-        :meth:`do_step`); False."""
+        """Refuse a doStep in the wrong state, with a step outside [_min_step, inf) or off
+        the FMU's time (the test is in :meth:`do_step`); False."""
         if self._state == ERROR:
             self._refuse(_step_text(t, dt), f"the instance is in the error state after: "
                                             f"{self._error}; reset or free it")
         elif self._state is not STEPPING:
             self._allowed("fmi2DoStep", (STEPPING,))
-        elif not (math.isfinite(t) and 0.0 < dt < math.inf):
-            self._refuse(_step_text(t, dt), f"currentCommunicationPoint = {t!r} s and "
-                                            f"communicationStepSize = {dt!r} s must be finite "
-                                            f"with a step > 0")
+        elif not math.isfinite(t):
+            self._refuse(_step_text(t, dt), f"currentCommunicationPoint = {t!r} s is not finite")
+        elif not self._min_step <= dt < math.inf:
+            self._refuse(_step_text(t, dt), f"communicationStepSize = {dt!r} s is outside the "
+                                            f"allowed range {self._step_range()}")
         else:
             own = self._t + self._t_low
             self._refuse(_step_text(t, dt), f"currentCommunicationPoint = {t!r} s differs from "
@@ -519,9 +533,10 @@ class SteppedSlave(Fmi2Slave):
         (the stepper may have advanced part of the step)."""
         t = self._t
         own = t + self._t_low
-        # False for NaN, an infinite time or step, a step <= 0 and a time off TIME_RTOL
-        if not (self._state is STEPPING and 0.0 < step_size < _INF and abs(current_time - own)
-                <= TIME_RTOL * step_size + _TIME_ROUND * abs(own)):
+        # False for NaN, an infinite time or step, a step below _min_step (or <= 0) and a
+        # time off TIME_RTOL
+        if not (self._state is STEPPING and self._min_step <= step_size < _INF
+                and abs(current_time - own) <= TIME_RTOL * step_size + _TIME_ROUND * abs(own)):
             return self._refuse_step(current_time, step_size)
         if self._inputs_unchecked:   # an input set since the last check may be NaN / inf
             cause = _non_finite("input", self._input_names, self._u.tolist())
