@@ -13,6 +13,7 @@ most the internal step dt, :class:`Substeps`).
 from __future__ import annotations
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from .kernels import ast_omega_L, ast_phi_L
 from .params import BHAParams
@@ -25,6 +26,9 @@ from ..common.substeps import Substeps, warm_up
 
 _BHA = BHAParams()
 _W_BS = StabilizerParams().B_F * _BHA.M_b * _BHA.g
+DT = 2e-3
+"""Default internal step [s]: the step of the chapter-2/4 solver (drillcosim.solvers.lumped.DT,
+where its convergence is measured)."""
 
 
 class LumpedBHAComponent:
@@ -121,12 +125,15 @@ def _lambda_T(name: str, where: str, unit: str) -> Var:
 class BhaLumped(SteppedSlave):
     description = ("Lumped BHA of chapters 2 and 4, BM or AST, with stabilizer spatial friction; "
                    "Moreau midpoint step with the wear-flat and disc laws solved together")
+    # stopTime chosen: 1000 steps of the default dt (fmpy records every stepSize up to 1000
+    # samples)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1000 * DT, step_size=DT)
     variables = (
         *parameter_vars(BHAParams),
         *parameter_vars(StabilizerParams),
         Var.parameter("W_bs", _W_BS, "N", "AST: submerged weight below the tool (4.38; default "
                       "B_F M_b g)"),
-        Var.parameter("dt", 2e-3, "s", "internal time step"),
+        Var.parameter("dt", DT, "s", "internal time step"),
         Var.parameter("U_L_init", 0.0, "m", "initial position above the AST (AST only)"),
         Var.parameter("U_b_init", 0.0, "m", "initial bit position"),
         Var.parameter("Phi_b_init", 0.0, "rad", "initial bit angle"),

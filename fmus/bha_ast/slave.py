@@ -26,6 +26,7 @@ Coupling to the pipe (parameter ``coupling``):
 from __future__ import annotations
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from .params import BHAParams
 from .stepper import BHAStepError, BHAStepper
@@ -34,6 +35,9 @@ from ..common.substeps import Substeps, warm_up
 from ..common.validation import check_choice, check_range
 
 COUPLINGS = ("force", "wave")
+DT = 1e-3
+"""Default internal step [s] (chosen: the drill pipe's PDE step, so that in the chapter-5
+composition a macro step of one PDE step is one Moreau step)."""
 
 # The BHA side of the architecture's signal contract, shared by every BHA variant.
 CONTRACT_INPUTS = (
@@ -92,9 +96,12 @@ class BHAComponent:
 
 class BhaAst(SteppedSlave):
     description = "Lumped BHA, benchmark (BM) or with the AST; Moreau midpoint + prox wear-flat laws"
+    # stopTime chosen: 1000 steps of the default dt (fmpy records every stepSize up to 1000
+    # samples), 2.6 periods 2 pi sqrt(M_b / K_b) = 0.38 s of the AST spring (Table B.3)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=DT)
     variables = (
         *parameter_vars(BHAParams),
-        Var.parameter("dt", 1e-3, "s", "internal time step"),
+        Var.parameter("dt", DT, "s", "internal time step"),
         Var.parameter("V_init", 0.0, "m/s", "initial axial velocity V_b = V_L"),
         Var.parameter("Omega_init", 0.0, "rad/s", "initial bit rotation speed"),
         Var.parameter("U_L_init", 0.0, "m", "initial interface position U_L (AST: C.10, U_b = 0)"),

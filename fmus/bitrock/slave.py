@@ -21,6 +21,7 @@ import json
 import math
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from .params import BitParams, BitRockParams, RockLayer
 from .delay import DelayHistoryTooShort
@@ -31,6 +32,9 @@ from ..common.substeps import Substeps, warm_up
 from ..common.validation import ParameterError
 
 _ROCK = RockLayer()
+DT = 1e-3
+"""Default internal step [s] (chosen: the drill pipe's PDE step, so that in the chapter-5
+composition a macro step of one PDE step is one step here)."""
 
 
 def rock_layers(params: dict) -> tuple:
@@ -86,6 +90,10 @@ class BitRockComponent:
 
 class BitRock(SteppedSlave):
     description = "Bit-rock interface: depth of cut (transport PDE or delay) and interface laws"
+    # stopTime chosen: two blade passages 2 pi / (n Omega_ss) at the default rotation (1.05 s
+    # each for n = 6, 1 rad/s): a bit turning at that speed carries its cut surface across
+    # the blade spacing twice
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=DT)
     variables = (
         *parameter_vars(BitParams, "bit."),
         Var.parameter("epsilon", _ROCK.epsilon, "Pa", "intrinsic specific energy (homogeneous rock)"),
@@ -95,7 +103,7 @@ class BitRock(SteppedSlave):
                       "empty: homogeneous"),
         Var.parameter("doc_model", "transport", "", "depth of cut: transport (5.13) or delay (2.7)"),
         Var.parameter("n_theta", BitRockParams().n_theta, "-", "cut-surface cells (5.44)"),
-        Var.parameter("dt", 1e-3, "s", "internal time step"),
+        Var.parameter("dt", DT, "s", "internal time step"),
         Var.parameter("V_ss", 0.0, "m/s", "initial steady axial bit velocity"),
         Var.parameter("Omega_ss", 1.0, "rad/s", "initial steady bit rotation speed"),
         Var.parameter("U_ss", 0.0, "m", "initial bit depth (end of the steady history)"),

@@ -14,6 +14,7 @@ Initial state: the twist theta_init; the initial outputs use V_init and H_init.
 from __future__ import annotations
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import warm_up
@@ -53,6 +54,10 @@ class LumpedPipeComponent:
 class LumpedPipe(SteppedSlave):
     description = ("Lumped drill pipe: torsional spring C_p to the top drive, hook-load and "
                    "submerged weight on the lumped mass, axial damping D (chapters 2 and 4)")
+    # No internal step (any step is exact).  stepSize chosen: the step of the chapter-2/4
+    # compositions (BhaLumped's default dt, 2 ms); stopTime: 1000 of them (fmpy records
+    # every stepSize up to 1000 samples)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=2e-3)
     variables = (
         *parameter_vars(LumpedPipeParams),
         Var.parameter("theta_init", 0.0, "rad", "initial twist Omega_0 t - Phi_L at t = 0"),

@@ -11,6 +11,7 @@ h = k dt, else ceil(h / dt) equal sub-steps at a smaller Courant number).
 from __future__ import annotations
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
@@ -46,6 +47,11 @@ class PipeComponent:
 
 class DrillPipe(SteppedSlave):
     description = "Drill pipe: axial and torsional wave PDEs, upwind in Riemann invariants (chapter 5)"
+    # stopTime chosen: 1000 steps of the default dt (fmpy records every stepSize up to 1000
+    # samples), 1.5 torsional and 2.5 axial round trips 2 L / c of the default 1000 m pipe
+    # (0.64 s and 0.4 s), so a run shows the reflections at both ends
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0,
+                                           step_size=DrillPipeParams().dt)
     variables = (
         *parameter_vars(DrillPipeParams),
         Var.parameter("V_ss", 0.0, "m/s", "initial steady axial velocity (C.7 / C.12)"),

@@ -1,7 +1,7 @@
-"""Communication steps through fmpy on the five built project FMUs: steps of 0.7, 1.5
-and 2.5 internal steps give the stepper adapter's results for the same steps bit for bit;
-a step <= 0 or below the FMU's shortest is refused with fmi2Error and a message naming
-the range."""
+"""Communication steps through fmpy on the five built project FMUs: each declares its
+default experiment and completes fmpy's default run; steps of 0.7, 1.5 and 2.5 internal
+steps give the stepper adapter's results for the same steps bit for bit; a step <= 0 or
+below the FMU's shortest is refused with fmi2Error and a message naming the range."""
 import fmpy
 import numpy as np
 import pytest
@@ -23,11 +23,23 @@ N_STEPS = 40
 
 
 def internal_step(fmu: str) -> float:
-    """The FMU's default internal step: its dt parameter, or for the lumped pipe, which has
-    none, the step of the chapter-2/4 compositions (2 ms)."""
+    """The FMU's default internal step: its dt parameter (DrillPipe: the PDE step), or for
+    the lumped pipe, which has none, the step its default experiment declares."""
     md = read_model_description(fmu)
     dt = {v.name: v.start for v in md.modelVariables}.get("dt")
-    return float(dt) if dt is not None else 2e-3
+    return float(dt) if dt is not None else float(md.defaultExperiment.stepSize)
+
+
+@pytest.mark.parametrize("model", SLAVES)
+def test_the_default_experiment_is_declared_and_runs_in_fmpy(project_fmus, model):
+    fmu = project_fmus[model][0]
+    experiment = read_model_description(fmu).defaultExperiment
+    assert float(experiment.startTime) == 0.0 and float(experiment.stopTime) > 0.0
+    if model != "LumpedPipe":
+        assert float(experiment.stepSize) == internal_step(fmu)
+    result = fmpy.simulate_fmu(fmu)   # fmpy's defaults: no start values, no inputs
+    assert result["time"][-1] == float(experiment.stopTime)
+    assert all(np.all(np.isfinite(result[name])) for name in result.dtype.names)
 
 
 @pytest.mark.parametrize("ratio", [0.7, 1.5, 2.5])
