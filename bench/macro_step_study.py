@@ -2,9 +2,13 @@
 
 The drill string co-simulated from the FMUs (Gauss-Seidel pipe -> bit-rock -> BHA; each
 component sub-steps with its PDE step dt = 1 ms, inputs held over the macro step) at the
-nominal point, for macro steps h = 1, 2, 5, 10, 20 ms.  h = dt is the monolithic solver
-to round-off; the table shows how far larger macro steps move the KPIs (5.47-5.49).
-Run: python3 bench/macro_step_study.py   (about a minute)
+nominal point, for macro steps h = 1, 0.8, 1.6, 2, 2.5, 5, 10, 20 ms.  h = dt is the
+monolithic solver to round-off; the table shows how far other macro steps move the KPIs
+(5.47-5.49): whole multiples of dt hold the inputs longer, the others (0.8, 1.6, 2.5 ms:
+m = ceil(h / dt) sub-steps of h / m, at smaller Courant numbers) add the upwind schemes'
+numerical diffusion.  (The run of 80 s must be a whole number of macro steps, hence
+0.8 and 1.6 rather than 0.7 and 1.5 ms.)
+Run: python3 bench/macro_step_study.py   (about two minutes)
 """
 from __future__ import annotations
 
@@ -18,7 +22,7 @@ from drillcosim.analysis.operating_point import T_END, T_START, run_kpis
 from drillcosim.presets import chapter5
 from drillcosim.cosim.system import parse_system
 
-MACRO_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
+MACRO_STEPS = (1e-3, 0.8e-3, 1.6e-3, 2e-3, 2.5e-3, 5e-3, 10e-3, 20e-3)
 KPIS = ("rop", "efficiency", "contact_ratio", "toi_ratio")
 
 
