@@ -2,6 +2,7 @@
 import os
 import signal
 
+import numpy as np
 import pytest
 
 
@@ -28,8 +29,6 @@ def adapter():
     this process as exitInitializationMode builds it (make_stepper), at the slave's
     parameter defaults updated with ``values``, and its input vector at the input start
     values updated the same way (other keys of ``values`` are ignored)."""
-    import numpy as np
-
     def build(slave_class, values=None):
         values = values or {}
         slave = slave_class(instance_name="adapter")
