@@ -5,9 +5,10 @@ Inputs: W_L, T_L (pipe -> BHA), W_c, T_c and the wear-flat bounds W_f_max, f_rat
 kinematics V_b, Omega_b, U_b, Phi_b (BHA -> bit-rock), the realized wear-flat force and
 torque W_f, T_f, the interface positions U_L, Phi_L and the prox iteration count.  The
 implicit Moreau step with the prox (5.36-5.41) is solved here, with the bounds held over
-the macro step (sub-stepped in whole internal steps dt).  The initial state (U_b = Phi_b
-= 0) is given by V_init, Omega_init, U_L_init (AST spring, C.10), W_f_init, T_f_init
-(the steady state of Appendix C.1 plus the master's perturbation).
+the macro step (sub-steps of at most the internal step dt, :class:`Substeps`).  The
+initial state (U_b = Phi_b = 0) is given by V_init, Omega_init, U_L_init (AST spring,
+C.10), W_f_init, T_f_init (the steady state of Appendix C.1 plus the master's
+perturbation).
 
 Coupling to the pipe (parameter ``coupling``):
 
@@ -25,6 +26,7 @@ Coupling to the pipe (parameter ``coupling``):
 from __future__ import annotations
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from .params import BHAParams
 from .stepper import BHAStepError, BHAStepper
@@ -33,6 +35,9 @@ from ..common.substeps import Substeps, warm_up
 from ..common.validation import check_choice, check_range
 
 COUPLINGS = ("force", "wave")
+DT = 1e-3
+"""Default internal step [s] (chosen: the drill pipe's PDE step, so that in the chapter-5
+composition a macro step of one PDE step is one Moreau step)."""
 
 # The BHA side of the architecture's signal contract, shared by every BHA variant.
 CONTRACT_INPUTS = (
@@ -70,6 +75,7 @@ class BHAComponent:
         self.Z_t = check_range("bha.Z_t", params["Z_t"], 0.0, lo_open=self.wave)
         self.dt = params["dt"]
         self.substeps = Substeps("bha_ast", self.dt)
+        self.min_step = self.substeps.min_step
         V = params["V_init"]
         self.bha = BHAStepper(p, V_b=V, V_L=V, Omega_b=params["Omega_init"],
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
@@ -78,11 +84,11 @@ class BHAComponent:
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
         try:
-            self.bha.advance(self.dt, u, m, self.wave, self.Z_a, self.Z_t)
+            self.bha.advance(length, u, m, self.wave, self.Z_a, self.Z_t)
         except BHAStepError as err:
             return False, str(err)
         return True, ""
@@ -90,9 +96,12 @@ class BHAComponent:
 
 class BhaAst(SteppedSlave):
     description = "Lumped BHA, benchmark (BM) or with the AST; Moreau midpoint + prox wear-flat laws"
+    # stopTime chosen: 1000 steps of the default dt (fmpy records every stepSize up to 1000
+    # samples), 2.6 periods 2 pi sqrt(M_b / K_b) = 0.38 s of the AST spring (Table B.3)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=DT)
     variables = (
         *parameter_vars(BHAParams),
-        Var.parameter("dt", 1e-3, "s", "internal time step"),
+        Var.parameter("dt", DT, "s", "internal time step"),
         Var.parameter("V_init", 0.0, "m/s", "initial axial velocity V_b = V_L"),
         Var.parameter("Omega_init", 0.0, "rad/s", "initial bit rotation speed"),
         Var.parameter("U_L_init", 0.0, "m", "initial interface position U_L (AST: C.10, U_b = 0)"),

@@ -8,8 +8,10 @@ depth of cut d, W_b, T_b (5.7), MSE, layer index k* and engagement Z_b (4.8).
 Rock: homogeneous (epsilon, sigma, mu), or layered with ``layers`` a JSON list of
 {"thickness": m, "epsilon": Pa, "sigma": Pa, "mu": -} objects, top first (the last one
 may omit its thickness: unbounded).  The initial state is steady drilling at V_ss,
-Omega_ss (C.5) with the bit at depth U_ss.  A macro step is a whole number of internal
-steps dt; inside it the velocities are held and the positions extrapolated with them.
+Omega_ss (C.5) with the bit at depth U_ss.  A macro step h is taken in sub-steps of at
+most the internal step dt (:class:`Substeps`: k steps dt for h = k dt, else ceil(h / dt)
+equal sub-steps); inside it the velocities are held and the positions extrapolated with
+them.
 Delay model: ``backward`` chooses what backward rotation does (drillcosim.fmus.bitrock.stepper):
 "stop" refuses the step (fmi2Discard), "no_cut" cuts nothing behind the cut front.
 """
@@ -19,6 +21,7 @@ import json
 import math
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from .params import BitParams, BitRockParams, RockLayer
 from .delay import DelayHistoryTooShort
@@ -29,6 +32,9 @@ from ..common.substeps import Substeps, warm_up
 from ..common.validation import ParameterError
 
 _ROCK = RockLayer()
+DT = 1e-3
+"""Default internal step [s] (chosen: the drill pipe's PDE step, so that in the chapter-5
+composition a macro step of one PDE step is one step here)."""
 
 
 def rock_layers(params: dict) -> tuple:
@@ -60,20 +66,23 @@ class BitRockComponent:
         self.substeps = Substeps("bitrock", self.dt)
         self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"], U_0=params["U_ss"],
                                  backward=params["backward"])
+        # the delay's history is a time grid too: it must hold the initial delay
+        self.min_step = (self.substeps.min_step if self.br.transport else
+                         max(self.substeps.min_step, self.br.delay.min_step()))
         self.y = self.br.y   # the stepper's output vector is the component's
         warm_up(self, self.dt, np.array([params["V_ss"], params["Omega_ss"], params["U_ss"],
                                          0.0, 0.0, 0.0]))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
         try:
-            done, status = self.br.advance(self.dt, u, m)
+            done, status = self.br.advance(length, u, m)
         except (DelayHistoryTooShort, SubstepBoundError) as err:
             return False, str(err)
         if status == BR_BACKWARD:
-            return False, (f"bitrock at t = {t + (done - 1) * self.dt!r} s: backward rotation, "
+            return False, (f"bitrock at t = {t + (done - 1) * length!r} s: backward rotation, "
                            f"the bit {self.br.lag:.3g} rad behind its cut front (excluded by "
                            f"the laws 2.6 / 4.9; backward = 'no_cut' cuts nothing there)")
         return True, ""
@@ -81,6 +90,10 @@ class BitRockComponent:
 
 class BitRock(SteppedSlave):
     description = "Bit-rock interface: depth of cut (transport PDE or delay) and interface laws"
+    # stopTime chosen: two blade passages 2 pi / (n Omega_ss) at the default rotation (1.05 s
+    # each for n = 6, 1 rad/s): a bit turning at that speed carries its cut surface across
+    # the blade spacing twice
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=DT)
     variables = (
         *parameter_vars(BitParams, "bit."),
         Var.parameter("epsilon", _ROCK.epsilon, "Pa", "intrinsic specific energy (homogeneous rock)"),
@@ -90,7 +103,7 @@ class BitRock(SteppedSlave):
                       "empty: homogeneous"),
         Var.parameter("doc_model", "transport", "", "depth of cut: transport (5.13) or delay (2.7)"),
         Var.parameter("n_theta", BitRockParams().n_theta, "-", "cut-surface cells (5.44)"),
-        Var.parameter("dt", 1e-3, "s", "internal time step"),
+        Var.parameter("dt", DT, "s", "internal time step"),
         Var.parameter("V_ss", 0.0, "m/s", "initial steady axial bit velocity"),
         Var.parameter("Omega_ss", 1.0, "rad/s", "initial steady bit rotation speed"),
         Var.parameter("U_ss", 0.0, "m", "initial bit depth (end of the steady history)"),

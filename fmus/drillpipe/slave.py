@@ -4,12 +4,14 @@ Inputs V_L, Omega_L (interface velocities, BHA -> pipe) and the rig's H_0, Omega
 outputs W_L, T_L (5.43, pipe -> BHA), surface torque T_0 and hook speed V_0.  The
 initial state is the steady state of Appendix C.1 given by the parameters V_ss (uniform
 axial velocity), H_ss (hook-load), Omega_ss (rotation) and T0_ss (surface torque), which
-the master computes (:mod:`drillcosim.solvers.steady_state`).  A macro step is a whole number
-of PDE steps dt, taken with the inputs held.
+the master computes (:mod:`drillcosim.solvers.steady_state`).  A macro step h is taken with
+the inputs held in sub-steps of at most the PDE step dt (:class:`Substeps`: k steps dt for
+h = k dt, else ceil(h / dt) equal sub-steps at a smaller Courant number).
 """
 from __future__ import annotations
 
 import numpy as np
+from pythonfmu.default_experiment import DefaultExperiment
 
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
@@ -28,15 +30,16 @@ class PipeComponent:
                                                   params["Omega_ss"], params["T0_ss"])
         self.y = self.pipe.y   # the stepper's output vector is the component's
         self.substeps = Substeps("drillpipe", self.pipe.grid.dt)
+        self.min_step = self.substeps.min_step
         warm_up(self, self.pipe.grid.dt, np.array([params["V_ss"], params["Omega_ss"],
                                                    params["H_ss"], params["Omega_ss"]]))
 
     def step(self, t, dt, u):
-        m, message = self.substeps.count(t, dt)
+        m, length, message = self.substeps.split(t, dt)
         if not m:
             return False, message
         try:
-            self.pipe.advance(u, m)
+            self.pipe.advance(u, m, length)
         except NonFiniteStateError as err:
             return False, str(err)
         return True, ""
@@ -44,6 +47,11 @@ class PipeComponent:
 
 class DrillPipe(SteppedSlave):
     description = "Drill pipe: axial and torsional wave PDEs, upwind in Riemann invariants (chapter 5)"
+    # stopTime chosen: 1000 steps of the default dt (fmpy records every stepSize up to 1000
+    # samples), 1.5 torsional and 2.5 axial round trips 2 L / c of the default 1000 m pipe
+    # (0.64 s and 0.4 s), so a run shows the reflections at both ends
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0,
+                                           step_size=DrillPipeParams().dt)
     variables = (
         *parameter_vars(DrillPipeParams),
         Var.parameter("V_ss", 0.0, "m/s", "initial steady axial velocity (C.7 / C.12)"),

@@ -19,7 +19,9 @@ from drillcosim.cosim import build
 from drillcosim.fmus.common import host
 
 ROOT = Path(__file__).parents[2]
-BLOCK = "import sys\nfor _name in ('drillcosim', 'pythonfmu'):\n    sys.modules[_name] = None\n"
+BLOCK = ("import sys\nfor _name in ('drillcosim', 'pythonfmu'):\n    sys.modules[_name] = None\n"
+         # what the README asks of a Python host: numba's JIT set up outside any FMU call
+         "import numba, numpy\nnumba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))\n")
 
 
 def probe(code: str, args, cwd: Path, blocked=()) -> subprocess.CompletedProcess:
