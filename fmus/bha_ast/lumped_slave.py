@@ -13,7 +13,6 @@ most the internal step dt, :class:`Substeps`).
 from __future__ import annotations
 
 import numpy as np
-from pythonfmu.default_experiment import DefaultExperiment
 
 from .kernels import ast_omega_L, ast_phi_L
 from .params import BHAParams
@@ -21,7 +20,7 @@ from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
 from .spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, delassus, disc_radii,
                       lumped_matrices)
 from .stabilizer_params import StabilizerParams
-from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 
 _BHA = BHAParams()

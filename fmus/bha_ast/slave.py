@@ -26,11 +26,10 @@ Coupling to the pipe (parameter ``coupling``):
 from __future__ import annotations
 
 import numpy as np
-from pythonfmu.default_experiment import DefaultExperiment
 
 from .params import BHAParams
 from .stepper import BHAStepError, BHAStepper
-from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from ..common.validation import check_choice, check_range
 

@@ -21,13 +21,12 @@ import json
 import math
 
 import numpy as np
-from pythonfmu.default_experiment import DefaultExperiment
 
 from .params import BitParams, BitRockParams, RockLayer
 from .delay import DelayHistoryTooShort
 from .transport import SubstepBoundError
 from .stepper import BR_BACKWARD, BitRockStepper
-from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from ..common.validation import ParameterError
 

@@ -34,12 +34,14 @@ try:   # inside an FMU: the pythonfmu runtime it carries (drillcosim.cosim.build
     from .._pythonfmu.fmi2slave import Fmi2Slave
     from .._pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
     from .._pythonfmu.variables import Boolean, Integer, Real, String
+    from .._pythonfmu.default_experiment import DefaultExperiment
 except ModuleNotFoundError as err:   # the source tree: the installed pythonfmu
     if not (err.name or "").endswith("._pythonfmu"):
         raise
     from pythonfmu.fmi2slave import Fmi2Slave
     from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
     from pythonfmu.variables import Boolean, Integer, Real, String
+    from pythonfmu.default_experiment import DefaultExperiment
 
 _FMI_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 _ANNOTATIONS = {"float": float, "int": int, "bool": bool, "str": str}

@@ -14,9 +14,8 @@ Initial state: the twist theta_init; the initial outputs use V_init and H_init.
 from __future__ import annotations
 
 import numpy as np
-from pythonfmu.default_experiment import DefaultExperiment
 
-from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import warm_up
 from .lumped import (lumped_pipe_forces, lumped_pipe_surface,
                                    lumped_pipe_twist_step, midpoint_interval)

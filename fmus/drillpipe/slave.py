@@ -11,9 +11,8 @@ h = k dt, else ceil(h / dt) equal sub-steps at a smaller Courant number).
 from __future__ import annotations
 
 import numpy as np
-from pythonfmu.default_experiment import DefaultExperiment
 
-from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from .params import DrillPipeParams
 from .stepper import NonFiniteStateError, PipeStepper

@@ -5,6 +5,7 @@ imported (``sys.modules[name] = None``, what a host without them sees), from a f
 outside the repository, through fmpy as an external master drives the FMUs.
 """
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -217,3 +218,11 @@ def test_a_missing_host_package_fails_instantiation_with_one_message(project_fmu
     # the pipe does not need scipy: it runs in the same host
     ok = probe(MISSING, [project_fmus["DrillPipe"][0]], tmp_path, blocked=("scipy",))
     assert "FAILED" not in ok.stdout and "0 message(s)" in ok.stdout, ok.stdout + ok.stderr[-2000:]
+
+
+def test_only_the_fmi_plumbing_imports_pythonfmu():
+    """The components reach pythonfmu through fmus/common/fmi.py, which prefers the
+    runtime an FMU carries; a direct import would need pythonfmu in the host."""
+    direct = [str(p.relative_to(build.FMUS_PACKAGE)) for p in build.FMUS_PACKAGE.rglob("*.py")
+              if p.name != "fmi.py" and re.search(r"^\s*(from|import) pythonfmu", p.read_text(), re.M)]
+    assert direct == []
