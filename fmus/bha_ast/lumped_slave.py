@@ -21,6 +21,7 @@ from .spatial import (MAX_SWEEPS, ast_lumped_step, bm_lumped_step, disc_radii,
                                   lumped_matrices)
 from .stabilizer_params import StabilizerParams
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.state import StateFields
 from ..common.substeps import Substeps, warm_up
 
 _BHA = BHAParams()
@@ -55,6 +56,12 @@ class LumpedBHAComponent:
         self.H = np.empty(self.q.shape[0])
         self.gam = np.empty(self.lam.shape[0])
         self.sweeps = 0
+        # a saved state's entries besides y: positions, velocities, the wear-flat and
+        # stabilizer multipliers (the contact solve's warm start) and the last sweep count
+        # (H and gam are work space, written before they are read)
+        self.state_fields = StateFields(arrays={"q": self.q, "u": self.u, "lam": self.lam},
+                                        attributes={"sweeps": (self, "sweeps")},
+                                        facts={"model": p.model})
         self.y = np.empty(len(self.outputs))
         self._write_outputs()
         warm_up(self, self.dt, np.zeros(len(self.inputs)))

@@ -75,6 +75,7 @@ class BHAComponent:
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
                               W_f=params["W_f_init"], T_f=params["T_f_init"])
         self.y = self.bha.y   # the stepper's output vector is the component's
+        self.state_fields = self.bha.state_fields()
         warm_up(self, self.dt, np.zeros(len(self.inputs)))
 
     def step(self, t, dt, u):

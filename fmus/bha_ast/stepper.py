@@ -7,6 +7,7 @@ import numpy as np
 
 from . import kernels
 from .params import BHAParams
+from ..common.state import StateFields
 
 
 class BHAStepError(RuntimeError):
@@ -130,6 +131,16 @@ class BHAStepper:
     def _fail(self, cause: str):
         raise BHAStepError(f"{self.component} ({self.params.model}) at t = {self.t!r} s: {cause}; "
                            f"state {self._describe()}")
+
+    def state_fields(self) -> StateFields:
+        """What a saved state holds besides ``y``: positions, velocities, the multipliers
+        (the prox's warm start), the step count and the last step's prox report (``_saved``,
+        ``_used``, ``_inputs`` are work space written before they are read)."""
+        return StateFields(arrays={"q": self.q, "u": self.u, "lam": self.lam},
+                           attributes={"t_base": (self, "_t_base"), "dt": (self, "_dt"),
+                                       "n": (self, "_n"), "n_iter": (self, "n_iter"),
+                                       "converged": (self, "converged")},
+                           facts={"model": self.params.model})
 
     # -- time and state ---------------------------------------------------------------
     @property

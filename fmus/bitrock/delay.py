@@ -168,6 +168,48 @@ class DelayHistory:
                              f"t = {self.ring_t[(int(self.idx[0]) - 1) % self.ring_t.shape[0]]!r} s)")
         return self.t_n, self.d_n
 
+    # --- saved state (a part of the bit-rock's StateFields) --------------------------
+
+    @property
+    def structure(self) -> dict:
+        return {"capacity": self.ring_t.shape[0]}
+
+    def _live(self, idx) -> np.ndarray:
+        """The sample numbers a later :func:`delay_step` can read with counters ``idx``: the
+        look-up pointer j on (it never moves back) and sample count - 2 (the flat-run test),
+        to the newest; at most one buffer length (older slots hold newer samples)."""
+        count, j = int(idx[0]), int(idx[1])
+        return np.arange(max(min(j, count - 2), count - self.ring_t.shape[0]), count)
+
+    def save(self) -> dict:
+        """The counters, the last look-up and the live samples (:meth:`_live`): all that
+        later steps read, a few delays' worth instead of the whole buffer."""
+        live = self._live(self.idx)
+        return {"idx": self.idx.copy(), "out": self.out.copy(),
+                **{k: np.take(ring, live, mode="wrap") for k, ring in self._rings()}}
+
+    def restore(self, saved: dict) -> None:
+        """Write a :meth:`save` back in place; ValueError (nothing changed) if it does not
+        fit this buffer."""
+        idx = saved["idx"]
+        if not (isinstance(idx, np.ndarray) and idx.shape == (3,) and idx.dtype == np.int64
+                and 2 <= idx[0] and 0 <= idx[1] < idx[0]):
+            raise ValueError(f"delay history counters {idx!r} are not valid")
+        live = self._live(idx)
+        if np.shape(saved["out"]) != (3,):
+            raise ValueError(f"delay history: last look-up of shape {np.shape(saved['out'])}")
+        for k, _ in self._rings():
+            if np.shape(saved[k]) != live.shape:
+                raise ValueError(f"delay history: {np.shape(saved[k])} samples of {k}, the "
+                                 f"counters {idx.tolist()} need {live.shape}")
+        for k, ring in self._rings():
+            np.put(ring, live, saved[k], mode="wrap")
+        np.copyto(self.idx, idx)
+        np.copyto(self.out, saved["out"])
+
+    def _rings(self):
+        return (("t", self.ring_t), ("phi", self.ring_phi), ("u", self.ring_u))
+
     def too_short(self, t: float) -> DelayHistoryTooShort:
         """The error for a sample at time t that :func:`delay_step` refused with status 1."""
         needed = int(self.idx[0]) + 1 - int(self.idx[1])

@@ -61,6 +61,7 @@ class BitRockComponent:
         self.br = BitRockStepper(p, params["V_ss"], params["Omega_ss"], U_0=params["U_ss"],
                                  backward=params["backward"])
         self.y = self.br.y   # the stepper's output vector is the component's
+        self.state_fields = self.br.state_fields()
         warm_up(self, self.dt, np.array([params["V_ss"], params["Omega_ss"], params["U_ss"],
                                          0.0, 0.0, 0.0]))
 

@@ -37,6 +37,7 @@ from .params import BitRockParams
 from .profile import profile_for
 from .transport import (CutSurface, SubstepBoundError, depth_of_cut_per_blade, too_fast_message,
                         transport_step)
+from ..common.state import StateFields
 from ..common.validation import check_choice
 
 
@@ -236,6 +237,15 @@ class BitRockStepper:
     @property
     def t(self) -> float:
         return self.t0 + self.k * self.dt
+
+    def state_fields(self) -> StateFields:
+        """What a saved state holds besides ``y`` (whose d, bounce count and lag the next
+        step reads): the time counter and the cut surface or the delay history (the
+        other model's arrays are placeholders; ``_inputs`` is work space of :meth:`step`)."""
+        return StateFields(arrays={"upsilon": self.cut.upsilon} if self.transport else {},
+                           attributes={"t0": (self, "t0"), "k": (self, "k"), "dt": (self, "dt")},
+                           parts={} if self.transport else {"delay": self.delay},
+                           facts={"doc_model": self.params.doc_model})
 
     W_c = property(lambda self: self.y.item(0), doc="cutting force (5.11a / 4.10) [N]")
     T_c = property(lambda self: self.y.item(1), doc="cutting torque (5.11b / 4.9) [N m]")

@@ -9,12 +9,24 @@ answers a returned call with fmi2OK, ``do_step`` returning False with fmi2Discar
 exception with fmi2Fatal; it has no fmi2Error.  The project's FMUs carry a C front as
 their linux64 binary (drillcosim.cosim.fmi_shim) through which the slave sets the status
 of the call in progress (:data:`SHIM_STATUS_FUNCTION`).  A call the standard refuses
-(wrong state, wrong variable, off-time step, saved state) is logged with status
-fmi2Error, not applied, answered fmi2Error, and puts the instance in the error state:
-there only fmi2Get*, fmi2Reset and fmi2FreeInstance are accepted, any other call is
-refused again (fmi2Error).  Without the front (an FMU built without a C compiler, or run
-on win64 / darwin with pythonfmu's own binaries) the states, refusals and logs are the
-same, but a refused call is answered fmi2OK (doStep: fmi2Discard).
+(wrong state, wrong variable, off-time step, a saved state that does not fit) is logged
+with status fmi2Error, not applied, answered fmi2Error, and puts the instance in the
+error state: there only fmi2Get*, the saved-state calls, fmi2Reset and fmi2FreeInstance
+are accepted, any other call is refused again (fmi2Error).  Without the front (an FMU
+built without a C compiler, or run on win64 / darwin with pythonfmu's own binaries) the
+states, refusals and logs are the same, but a refused call is answered fmi2OK (doStep:
+fmi2Discard).
+
+Saved state (canGetAndSetFMUstate, canSerializeFMUstate): fmi2GetFMUstate saves the
+whole instance, the FMI layer (state-machine state, time and its compensation term,
+inputs, outputs, parameters, the first refusal) and the component's ``state_fields``
+(:mod:`drillcosim.fmus.common.state`); fmi2SetFMUstate restores it, the component's
+arrays in place.  The calls are accepted in every state but fmi2Fatal's (FMI 2.0 sec.
+4.2.4).  A state restores into an instance of the same FMU and structure; saved after
+exitInitializationMode, only into an instance past it with the same (fixed) parameters;
+saved before, into any (its component is then dropped).  Anything else is refused,
+naming what differs.  pythonfmu deserializes without the instance, so bytes that cannot
+be read are refused when the state is set.
 """
 from __future__ import annotations
 
@@ -32,6 +44,8 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, String
+
+from .state import SavedState, StateFormatError, differences, fingerprint
 
 _FMI_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 _ANNOTATIONS = {"float": float, "int": int, "bool": bool, "str": str}
@@ -142,12 +156,17 @@ class Stepper(Protocol):
       (float64, ``inputs`` order, Integer and Boolean as whole floats, always finite)
       held; ``ok = False`` is a step it could not take; an exception a broken component;
     - ``y``: float64 array of the outputs in ``outputs`` order, kept current from
-      construction on and read in place by the slave.
+      construction on and read in place by the slave;
+    - ``state_fields``: the component's mutable state besides ``y`` (which the slave
+      saves), listed once: ``save() -> dict``, ``restore(dict)`` in place and a JSON-able
+      ``structure`` (a :class:`drillcosim.fmus.common.state.StateFields`).  A restored
+      component continues bit for bit as the saved one would have.
     """
 
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     y: np.ndarray
+    state_fields: Any
 
     def step(self, t: float, dt: float, u: np.ndarray) -> tuple[bool, str]: ...
 
@@ -185,7 +204,9 @@ _PLACEHOLDER = {"Real": math.nan, "Integer": 0, "Boolean": False, "String": ""}
 INSTANTIATED, INITIALIZATION, STEPPING, STEP_FAILED = ("instantiated", "initialization mode",
                                                        "step complete", "step failed")
 TERMINATED, ERROR, FATAL = "terminated", "error", "fatal"
+_STATES = (INSTANTIATED, INITIALIZATION, STEPPING, STEP_FAILED, TERMINATED, ERROR, FATAL)
 _GETTABLE = (INITIALIZATION, STEPPING, STEP_FAILED, TERMINATED, ERROR)
+_SAVED_STATE_CALLS = _STATES[:-1]   # FMI 2.0 sec. 4.2.4: every state but fmi2Fatal's
 _PARAMETERS_SETTABLE = (INSTANTIATED, INITIALIZATION)
 _INPUTS_SETTABLE = (INSTANTIATED, INITIALIZATION, STEPPING)
 
@@ -199,9 +220,6 @@ stepping on a grid differ by a few ulp; one summing t += h drifts (measured for 
 
 _TIME_ROUND = 8 * 2.0 ** -52
 _INF = math.inf
-
-_NO_SAVED_STATE = ("saved FMU state is not supported (canGetAndSetFMUstate and "
-                   "canSerializeFMUstate are false)")
 
 
 SHIM_STATUS_FUNCTION = "drillcosim_fmi_status"
@@ -229,14 +247,44 @@ def _shim_status(resources: str | None, ident: str):
         _ctypes.dlclose(lib._handle)
 
 
-class _NoState:
-    """What fmi2GetFMUstate / fmi2DeSerializeFMUstate hand out: no state, only the owner
-    (weakly; None after deserialization) so that serializing it can be refused in its log."""
+class _Unusable:
+    """What a refused fmi2GetFMUstate or an unreadable fmi2DeSerializeFMUstate hands out:
+    no state, the cause, and the owner (weakly; None after deserialization) so that using
+    it can be refused in its log."""
 
-    __slots__ = ("owner",)
+    __slots__ = ("owner", "cause")
 
-    def __init__(self, owner):
-        self.owner = owner
+    def __init__(self, owner, cause: str):
+        self.owner, self.cause = owner, cause
+
+
+def _same(a, b) -> bool:
+    """Equal parameter values, a NaN equal to a NaN (as a state saved in memory has it)."""
+    return a == b or (a != a and b != b)
+
+
+def _variables_structure(cls) -> list:
+    """The part of an instance's structure its class fixes: [name, type, causality] of
+    each variable, in value-reference order."""
+    return [[v.name, v.fmi_type, v.causality] for v in cls.variables]
+
+
+def _malformed(cls, fmi: dict) -> list[str]:
+    """The FMI-layer entries of a deserialized state of ``cls`` that are missing, malformed
+    or unknown (the values :meth:`SteppedSlave._get_fmu_state` saves)."""
+    count = {k: sum(v.causality == k for v in cls.variables) for k in ("input", "output")}
+    params = {v.name for v in cls.variables if v.causality == "parameter"}
+    u, y = fmi.get("u"), fmi.get("y")
+    ok = {
+        "state": fmi.get("state") in _SAVED_STATE_CALLS,
+        "t": type(fmi.get("t")) is float, "t_low": type(fmi.get("t_low")) is float,
+        "error": fmi.get("error") is None or type(fmi.get("error")) is str,
+        "inputs_unchecked": type(fmi.get("inputs_unchecked")) is bool,
+        "params": isinstance(fmi.get("params"), dict) and set(fmi["params"]) == params,
+        "u": isinstance(u, np.ndarray) and u.dtype == np.float64 and u.shape == (count["input"],),
+        "y": isinstance(y, np.ndarray) and y.dtype == np.float64 and y.shape == (count["output"],),
+    }
+    return [k for k, good in ok.items() if not good] + sorted(set(fmi) - set(ok))
 
 
 class SteppedSlave(Fmi2Slave):
@@ -250,9 +298,14 @@ class SteppedSlave(Fmi2Slave):
     """
 
     variables: ClassVar[tuple[Var, ...]] = ()
+    model_options: ClassVar[dict[str, bool]] = {"canGetAndSetFMUstate": True,
+                                                 "canSerializeFMUstate": True}
+    """CoSimulation attributes of the model description that differ from pythonfmu's
+    defaults (the saved-state calls below)."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        # parameter values; replaced, never changed in place (saved states share it)
         self._params = {v.name: v.start for v in self.variables if v.causality == "parameter"}
         self._input_names = tuple(v.name for v in self.variables if v.causality == "input")
         self._output_names = tuple(v.name for v in self.variables if v.causality == "output")
@@ -264,6 +317,8 @@ class SteppedSlave(Fmi2Slave):
         self._shim = _shim_status(self.resources, type(self).__name__)
         self._error: str | None = None   # the first refused call (error state)
         self._t, self._t_low = 0.0, 0.0   # the FMU's time, compensated (Neumaier) sum
+        self._ref = weakref.ref(self)   # the owner of the states it saves
+        self._set_structure(None)
         self._enter(INSTANTIATED)
         # value reference -> (source kind, index or name), per FMI type, for get and set
         self._getters = {t.__name__: {} for t in _FMI_TYPES.values()}
@@ -375,12 +430,14 @@ class SteppedSlave(Fmi2Slave):
         if fixed and self._state not in _PARAMETERS_SETTABLE:
             return self._refuse(call, f"parameter {', '.join(fixed)} is fixed; set it before "
                                       f"exitInitializationMode")
+        params = dict(self._params) if fixed else self._params
         for (kind, key), value in zip(entries, values):
             if _SOURCES[kind] == "input":
                 self._u[key] = value
                 self._inputs_unchecked = True
             else:
-                self._params[key] = cast(value)
+                params[key] = cast(value)
+        self._params = params
 
     def get_real(self, vrs):
         if self._gettable:
@@ -423,26 +480,103 @@ class SteppedSlave(Fmi2Slave):
     def set_string(self, vrs, values):
         self._set("String", vrs, values)
 
-    # --- saved state: not supported yet (the calls are refused) ---------------------------
+    # --- saved state ---------------------------------------------------------------------
+
+    def _set_structure(self, fields) -> None:
+        """The instance's structure (a saved state must share it): its variables and its
+        component's state layout (None before exitInitializationMode)."""
+        self._structure = {"variables": _variables_structure(type(self)),
+                           "component": None if fields is None else fields.structure}
+        self._fingerprint = fingerprint(self._structure)
 
     def _get_fmu_state(self):
-        self._refuse("fmi2GetFMUstate", _NO_SAVED_STATE)
-        return _NoState(weakref.ref(self))
+        if not self._allowed("fmi2GetFMUstate", _SAVED_STATE_CALLS):
+            return _Unusable(self._ref, "it was handed out by a refused fmi2GetFMUstate")
+        fmi = {"state": self._state, "t": self._t, "t_low": self._t_low, "error": self._error,
+               "inputs_unchecked": self._inputs_unchecked, "params": self._params,
+               "u": self._u.copy(), "y": self._y.copy()}
+        component = None if self._stepper is None else self._stepper.state_fields.save()
+        return SavedState(self._ref, type(self).__name__, self._structure, self._fingerprint,
+                          fmi, component)
+
+    def _unfit(self, state) -> str | None:
+        """Why ``state`` cannot be restored into this instance (module doc), or None."""
+        if not isinstance(state, SavedState):
+            return state.cause if isinstance(state, _Unusable) else (
+                f"{type(state).__name__} is not a saved state of a drillcosim FMU")
+        if state.model != type(self).__name__:
+            return f"it is a state of a {state.model} FMU, this instance is a {type(self).__name__}"
+        if state.fingerprint != self._fingerprint:
+            if state.component is None:   # saved before exitInitializationMode
+                diff = differences(state.structure.get("variables"),
+                                   self._structure["variables"], "variables")
+            elif self._stepper is None:
+                return (f"it was saved after fmi2ExitInitializationMode and this instance is in "
+                        f"state {self._state!r}; restore it after fmi2ExitInitializationMode")
+            else:
+                diff = differences(state.structure, self._structure)
+            if diff:
+                return "its structure differs from this instance's: " + "; ".join(diff)
+        saved = state.fmi["params"]
+        if state.component is not None and saved != self._params:
+            diff = [f"{k} = {saved[k]!r} in the saved state, {v!r} here"
+                    for k, v in self._params.items() if not _same(saved[k], v)]
+            if diff:
+                return "fixed parameters differ: " + "; ".join(diff)
+        return None
 
     def _set_fmu_state(self, state):
-        self._refuse("fmi2SetFMUstate", _NO_SAVED_STATE + "; nothing was restored")
+        call = "fmi2SetFMUstate"
+        if not self._allowed(call, _SAVED_STATE_CALLS):
+            return
+        cause = self._unfit(state)
+        if cause is None and state.component is not None:
+            try:   # a part checks its own entries before anything changes
+                self._stepper.state_fields.restore(state.component)
+            except (ValueError, KeyError, TypeError) as exc:
+                cause = f"the component's state does not fit: {exc}"
+        if cause is not None:
+            return self._refuse(call, f"{cause}; nothing was restored")
+        fmi = state.fmi
+        if state.component is None:   # back to before exitInitializationMode
+            self._stepper, self._y = None, fmi["y"].copy()
+            self._set_structure(None)
+        else:
+            np.copyto(self._y, fmi["y"])
+        np.copyto(self._u, fmi["u"])
+        self._params, self._error = fmi["params"], fmi["error"]
+        self._t, self._t_low = fmi["t"], fmi["t_low"]
+        self._inputs_unchecked = fmi["inputs_unchecked"]
+        self._enter(_STATES[_STATES.index(fmi["state"])])   # the constant: doStep tests `is`
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
-        # called on the class; the state names its instance, whose log pythonfmu flushes
-        owner = state.owner() if isinstance(state, _NoState) and state.owner else None
-        if owner is not None:
-            owner._refuse("fmi2SerializeFMUstate", _NO_SAVED_STATE)
+        # called on the class (twice: size, then bytes); the state names its instance, in
+        # whose log a refusal goes (none if it is gone or the state was deserialized)
+        ours = isinstance(state, (SavedState, _Unusable))
+        owner = state.owner() if ours and state.owner is not None else None
+        call = "fmi2SerializeFMUstate"
+        if isinstance(state, SavedState):
+            if owner is None or owner._allowed(call, _SAVED_STATE_CALLS):
+                return state.to_bytes()
+        elif owner is not None:
+            owner._refuse(call, f"the state cannot be serialized: {state.cause}")
         return b""
 
-    @staticmethod
-    def _fmu_state_from_bytes(data: bytes):
-        return _NoState(None)   # refused when set (there is no instance to log to here)
+    @classmethod
+    def _fmu_state_from_bytes(cls, data: bytes):
+        """The state in ``data``, or an unusable one naming why (refused when it is set:
+        pythonfmu calls this on the class, with no instance to log to)."""
+        try:
+            state = SavedState.from_bytes(data)
+        except StateFormatError as exc:
+            return _Unusable(None, f"the serialized state cannot be read: {exc}")
+        if state.model == cls.__name__:
+            bad = _malformed(cls, state.fmi)
+            if bad:
+                return _Unusable(None, f"the serialized state's FMI-layer entries {bad} are "
+                                       f"missing or malformed")
+        return state
 
     # --- lifecycle ----------------------------------------------------------------------
 
@@ -461,7 +595,14 @@ class SteppedSlave(Fmi2Slave):
         if not (isinstance(y, np.ndarray) and y.dtype == np.float64 and y.shape == self._y.shape):
             return (f"stepper {type(stepper).__name__}.y must be a float64 array of shape "
                     f"{self._y.shape}, got {y!r}")
+        fields = getattr(stepper, "state_fields", None)
+        if not (callable(getattr(fields, "save", None)) and callable(getattr(fields, "restore", None))
+                and isinstance(getattr(fields, "structure", None), dict)):
+            return (f"stepper {type(stepper).__name__}.state_fields must have save(), restore() "
+                    f"and a structure dict (drillcosim.fmus.common.state.StateFields), got "
+                    f"{fields!r}")
         self._stepper, self._y = stepper, y
+        self._set_structure(fields)
         return _non_finite("output", self._output_names, y.tolist())
 
     def setup_experiment(self, start_time: float, stop_time=None, tolerance=None):

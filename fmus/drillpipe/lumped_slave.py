@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.fmi import SteppedSlave, Var, build_params, parameter_vars
+from ..common.state import StateFields
 from ..common.substeps import warm_up
 from .lumped import (lumped_pipe_forces, lumped_pipe_surface,
                                    lumped_pipe_twist_step, midpoint_interval)
@@ -33,6 +34,9 @@ class LumpedPipeComponent:
         self.theta = float(params["theta_init"])
         self.h_prev = 0.0
         self.y = np.empty(len(self.outputs))
+        # a saved state's entries besides y: the twist and the previous macro step
+        self.state_fields = StateFields(attributes={"theta": (self, "theta"),
+                                                    "h_prev": (self, "h_prev")})
         self._forces(params["H_init"], params["V_init"])
         warm_up(self, 1e-3, np.array([params["V_init"], 0.0, params["H_init"], 0.0]))
 

@@ -27,6 +27,7 @@ class PipeComponent:
         self.pipe = PipeStepper.from_steady_state(p, params["V_ss"], params["H_ss"],
                                                   params["Omega_ss"], params["T0_ss"])
         self.y = self.pipe.y   # the stepper's output vector is the component's
+        self.state_fields = self.pipe.state_fields()
         self.substeps = Substeps("drillpipe", self.pipe.grid.dt)
         warm_up(self, self.pipe.grid.dt, np.array([params["V_ss"], params["Omega_ss"],
                                                    params["H_ss"], params["Omega_ss"]]))

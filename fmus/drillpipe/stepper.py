@@ -8,6 +8,7 @@ import numpy as np
 from . import kernels
 from .grid import PipeGrid, pipe_grid
 from .params import DrillPipeParams
+from ..common.state import StateFields
 
 
 class NonFiniteStateError(FloatingPointError):
@@ -219,3 +220,10 @@ class PipeStepper:
         """Power the pipe delivers to the BHA at x = L: W_L V_L + T_L Omega_L [W]."""
         return (self.W_L * kernels.velocity(self.alpha_a[-1], self.beta_a[-1])
                 + self.T_L * kernels.velocity(self.alpha_t[-1], self.beta_t[-1]))
+
+    def state_fields(self) -> StateFields:
+        """What a saved state holds besides ``y``: the invariants (5.26-5.27) and the step
+        counter (``_u`` is work space of :meth:`step`)."""
+        return StateFields(arrays={"alpha_a": self.alpha_a, "beta_a": self.beta_a,
+                                   "alpha_t": self.alpha_t, "beta_t": self.beta_t},
+                           attributes={"n": (self, "n")})

@@ -214,7 +214,8 @@ def build_fmu(slave_script, dest_dir, project_files=(FMUS_PACKAGE,)) -> Path:
         entry = stage / f"{ident.lower()}_fmu.py"
         entry.write_text(_ENTRY.format(ident=ident, module=module))
         try:
-            fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged))
+            fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged,
+                                            **cls.model_options))
         finally:
             for name in [entry.stem] + ([] if dotted else [module]):
                 sys.modules.pop(name, None)   # a rebuild in this process must not see stale code

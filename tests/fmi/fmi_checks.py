@@ -9,7 +9,9 @@ drillcosim.cosim.fmi_shim), fmi2OK / fmi2Discard (doStep) with that log message.
 ``state``: wrong-state and wrong-variable calls refused, the instance freeable;
 ``inputs``: a NaN / inf Real input is fmi2Discard with a log naming it and the state
 unchanged (a retry continues exactly as a clean run); ``time``: a step off the FMU's time
-or after fmi2Terminate refused; ``saved_state``: the saved-state functions refused.
+or after fmi2Terminate refused; ``saved_state``: a state saved in each state but
+fmi2Fatal's restores (also serialized), unreadable bytes are refused, a saved state takes
+the instance out of the error state.
 """
 from __future__ import annotations
 
@@ -135,19 +137,54 @@ def check_time(fmu, unzip):
     inst.call("freeInstance")
 
 
+def round_trip(inst, where: str):
+    """A state saved in the instance's current state restores as is, also through bytes
+    (the outputs unchanged where they can be read); returns it, serialized."""
+    r = inst.get_fmu_state()
+    expect(r[0] == OK and not r[2], f"getFMUstate in state {where}", r)
+    s = inst.call("serializeFMUstate", r[1])
+    expect(s[0] == OK and s[1], f"serializeFMUstate in state {where}", s)
+    d = inst.call("deSerializeFMUstate", s[1])
+    expect(d[0] == OK, f"deSerializeFMUstate in state {where}", d)
+    gettable = where not in ("instantiated",)
+    before = outputs(inst) if gettable else None
+    for state in (r[1], d[1]):
+        t = inst.call("setFMUstate", state)
+        expect(t[0] == OK and not t[2], f"setFMUstate in state {where}", t)
+        expect(not gettable or outputs(inst) == before, f"outputs unchanged by the restore in {where}")
+        inst.call("freeFMUstate", state)
+    return s[1]
+
+
 def check_saved_state(fmu, unzip):
     co = Instance(fmu, unzip).md.coSimulation
-    expect(not co.canGetAndSetFMUstate and not co.canSerializeFMUstate,
-           "canGetAndSetFMUstate and canSerializeFMUstate are false")
-    inst, _ = started(fmu, unzip)
-    r = inst.get_fmu_state()
-    expect(refused(r), "getFMUstate is refused", r)
-    state = r[1]
-    for call in (("setFMUstate", state), ("serializeFMUstate", state)):
-        r = inst.call(*call)
-        expect(refused(r), f"{call[0]} is refused", r)
-    inst.call("freeFMUstate", state)
-    expect(inst.call("freeInstance")[0] == OK, "freeInstance after the refused state calls")
+    expect(co.canGetAndSetFMUstate and co.canSerializeFMUstate,
+           "canGetAndSetFMUstate and canSerializeFMUstate are true")
+    inst = Instance(fmu, unzip)
+    round_trip(inst, "instantiated")
+    inst.call("setupExperiment", None, 0.0)
+    inst.call("enterInitializationMode")
+    round_trip(inst, "initialization mode")
+    inst.call("exitInitializationMode")
+    names = inst.names("input")
+    inst.call("setReal", inst.vr(*names), [INPUTS.get(n, 1.0) for n in names])
+    dt = float(inst.vars["dt"].start) if "dt" in inst.vars else 1e-3
+    expect(inst.call("doStep", 0.0, dt)[0] == OK, "doStep")
+    saved = round_trip(inst, "step complete")
+    after_one = outputs(inst)
+    expect(inst.call("doStep", dt, dt)[0] == OK, "doStep")
+    expect(refused(inst.call("getReal", [10 ** 6])), "getReal of an unknown reference")
+    round_trip(inst, "error")
+    r = inst.call("setFMUstate", inst.call("deSerializeFMUstate", b"garbage")[1])
+    expect(refused(r) and any("cannot be read" in m for _, m in r[2]),
+           "setFMUstate of unreadable bytes is refused naming them", r)
+    r = inst.call("setFMUstate", inst.call("deSerializeFMUstate", saved)[1])
+    expect(r[0] == OK and outputs(inst) == after_one,
+           "a state saved in step complete takes the instance out of the error state", r)
+    expect(inst.call("doStep", dt, dt)[0] == OK, "doStep from the restored time")
+    inst.call("terminate")
+    round_trip(inst, "terminated")
+    expect(inst.call("freeInstance")[0] == OK, "freeInstance after the state calls")
 
 
 CHECKS = {"state": check_state, "inputs": check_inputs, "time": check_time,

@@ -15,6 +15,7 @@ from drillcosim.fmus.bitrock.params import BitRockParams
 from pythonfmu.enums import Fmi2Status
 
 from drillcosim.fmus.common.fmi import ComponentError, Var, build_params, parameter_vars
+from drillcosim.fmus.common.state import StateFields
 from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.fmus.drillpipe.params import DrillPipeParams
 from toy_fail import ToyFail
@@ -112,6 +113,7 @@ class _NanStepper:
 
     def __init__(self):
         self.y = np.zeros(2)
+        self.state_fields = StateFields()
 
     def step(self, t, dt, u):
         self.y[0] = math.nan

@@ -132,6 +132,7 @@ def test_front_answers_the_worse_of_pythonfmu_and_the_pending_status(toy_fmus):
 _BROKEN = '''
 import numpy as np
 from drillcosim.fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.state import StateFields
 
 
 class Broken(BaseException):
@@ -143,6 +144,7 @@ class BrokenStepper:
 
     def __init__(self):
         self.y = np.zeros(1)
+        self.state_fields = StateFields()
 
     def step(self, t, dt, u):
         raise Broken("beyond repair")

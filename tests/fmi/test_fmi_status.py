@@ -1,8 +1,8 @@
 """Every project FMU answers FMI 2.0's state machine (fmi_checks.py, one subprocess per FMU,
 so that a crash of the host is a failed test): wrong-state and wrong-variable calls refused
 (fmi2Error) and the instance freeable; NaN / inf inputs discarded with the state unchanged;
-steps off the FMU's time or after terminate refused; the unsupported saved-state calls
-refused."""
+steps off the FMU's time or after terminate refused; the saved-state calls answered in
+every state but fmi2Fatal's."""
 import json
 import subprocess
 import sys
@@ -58,5 +58,5 @@ def test_steps_off_the_fmu_time_or_after_terminate_are_refused(results, model):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_saved_state_calls_are_refused(results, model):
+def test_saved_state_calls_are_answered_in_every_state_but_fatal(results, model):
     assert results[model]["saved_state"] is None, results[model]["saved_state"]

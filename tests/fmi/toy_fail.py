@@ -7,6 +7,7 @@ the end time of the last completed step; input u is echoed as u_last.
 import numpy as np
 
 from drillcosim.fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.state import StateFields
 
 
 class FailStepper:
@@ -17,6 +18,7 @@ class FailStepper:
             raise ValueError(f"mode = {mode!r} is not allowed; choose one of ['discard', 'error']")
         self.t_fail, self.mode = t_fail, mode
         self.y = np.zeros(2)
+        self.state_fields = StateFields()   # nothing besides y
 
     def step(self, t, dt, u):
         if t >= self.t_fail:

@@ -7,6 +7,7 @@ import numpy as np
 from numba import njit
 
 from drillcosim.fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.state import StateFields
 
 
 @njit(cache=True)
@@ -24,6 +25,7 @@ class MassStepper:
     def __init__(self, m, c, x0, v0, n_sub):
         self.m, self.c, self.n_sub = m, c, n_sub
         self.y = np.array([x0, v0])   # the state [x, v] is the output vector
+        self.state_fields = StateFields()   # nothing besides y
         mass_substeps(self.y.copy(), 0.0, m, c, 0.0, 1)  # compile (or load the cache) now
 
     def step(self, t, dt, u):

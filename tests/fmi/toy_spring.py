@@ -5,6 +5,7 @@ de/dt = v (exact over a step with v held: e += dt v), F = -k e.
 import numpy as np
 
 from drillcosim.fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.state import StateFields
 
 
 class SpringStepper:
@@ -13,6 +14,7 @@ class SpringStepper:
     def __init__(self, k, e0):
         self.k, self.e = k, e0
         self.y = np.array([-k * e0, e0])
+        self.state_fields = StateFields(attributes={"e": (self, "e")})
 
     def step(self, t, dt, u):
         self.e += dt * u[0]
