@@ -225,3 +225,45 @@ def test_delay_kernel_parity():
         np.testing.assert_array_equal(ij, ip)
     for a, b in zip(rj, rp):
         np.testing.assert_array_equal(a, b)
+
+
+def _varying_run(history, k0, n):
+    """n steps from step k0 at a varying speed Omega = OMEGA_0 (1 + 0.9 sin 7t) and a wavy
+    descent; (t_n, d_n, lag) after each step."""
+    out = []
+    for k in range(k0 + 1, k0 + n + 1):
+        t = k * DT
+        phi = OMEGA_0 * (t - 0.9 * math.cos(7.0 * t) / 7.0)
+        history.step(t, phi, V_0 * t + 1e-4 * math.sin(3.0 * t))
+        out.append((history.t_n, history.d_n, history.lag))
+    return out
+
+
+def test_saved_history_restores_bit_for_bit_across_the_buffer_wrap():
+    """save / restore (the bit-rock FMU's saved state) hold the live samples only; a
+    history restored in place or into a fresh buffer continues as the saved one, also after
+    the ring has wrapped several times."""
+    capacity = 600   # the longest delay, about 0.4 s, fits; the ring wraps every 0.6 s
+    history = DelayHistory(N_BLADES, OMEGA_0, V_0, capacity=capacity)
+    _varying_run(history, 0, 1500)
+    saved = history.save()
+    count, j = int(history.idx[0]), int(history.idx[1])
+    assert count > 2 * capacity and saved["t"].shape == (count - min(j, count - 2),)
+    assert saved["t"].shape[0] < capacity   # a window, not the buffer
+    ahead = _varying_run(history, 1500, 500)
+    history.restore(saved)
+    assert _varying_run(history, 1500, 500) == ahead
+    fresh = DelayHistory(N_BLADES, OMEGA_0, V_0, capacity=capacity)
+    fresh.restore(saved)
+    assert _varying_run(fresh, 1500, 500) == ahead
+
+
+def test_restore_refuses_a_window_that_does_not_fit_and_changes_nothing():
+    history = DelayHistory(N_BLADES, OMEGA_0, V_0, capacity=600)
+    _varying_run(history, 0, 300)
+    saved = history.save()
+    before = [a.copy() for a in (history.ring_t, history.ring_phi, history.ring_u, history.idx)]
+    with pytest.raises(ValueError, match="samples of t"):
+        history.restore({**saved, "t": saved["t"][1:]})
+    after = (history.ring_t, history.ring_phi, history.ring_u, history.idx)
+    assert all(np.array_equal(a, b) for a, b in zip(before, after))

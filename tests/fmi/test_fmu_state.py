@@ -1,0 +1,156 @@
+"""Saved FMU state of the five project FMUs, used through fmpy as an external master uses
+them: each chapter's three FMUs coupled by the Gauss-Seidel loop of state_systems.py (the
+master's scheme), so that every component's state moves with its neighbours' (the cases
+are described there).
+
+Rollback: the states saved at T1, the run to T2 recorded, the states restored, the run
+to T2 again: every output is the same to the bit.  The same through fmi2SerializeFMUstate
+/ fmi2DeSerializeFMUstate, and into fresh instances (same parameters, after
+exitInitializationMode).  Control: one instance left fresh instead of restored gives other
+outputs, so the comparison sees a state that is not restored.  Refusals: a state of
+another FMU, of an instance of another structure or parameters, or unreadable bytes is
+refused with fmi2Error and a log naming the difference.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from fmi_harness import ERROR, Instance
+from state_systems import CASES, T1, T2, Coupled, fmpy_instance
+
+
+def column(rows, comp):
+    """Every output of ``comp`` over the rows, as one tuple per step."""
+    return [r[comp] for r in rows]
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def case(request, project_fmus):
+    """(system description, the fmpy opener, outputs from T1 to T2 of a run that saved at
+    T1 and the states saved, serialized)."""
+    open_ = fmpy_instance({model: u for model, (_, u) in project_fmus.items()})
+    data = CASES[request.param](Path(next(iter(project_fmus.values()))[0]).parent)
+    system = Coupled(data, open_, "first")
+    system.run(T1)
+    saved = system.save()
+    rows = system.run(T2)
+    serialized = system.serialize(saved)
+    yield data, open_, rows, serialized
+    system.free(saved)
+
+
+def test_every_state_moves_between_t1_and_t2(case):
+    data, _, rows, _ = case
+    for comp in data["order"]:
+        assert len(set(column(rows, comp))) == len(rows), f"{comp}: outputs repeat"
+    if data["components"]["bitrock"]["parameters"]["doc_model"] == "delay":
+        layer = [r["bitrock"][1][0] for r in rows]
+        assert layer[0] == 1 and layer[-1] == 2, "the bit crosses into the second layer"
+
+
+@pytest.mark.parametrize("how", ["in memory", "serialized"])
+def test_rollback_repeats_every_output_to_the_bit(case, how):
+    data, open_, rows, _ = case
+    system = Coupled(data, open_, "rollback")
+    system.run(T1)
+    saved = system.save()
+    first = system.run(T2)
+    restored = saved if how == "in memory" else system.deserialize(system.serialize(saved))
+    system.restore(restored)
+    again = system.run(T2)
+    system.free(saved, *([restored] if how == "serialized" else []))
+    assert first == rows   # the scheme is deterministic: two runs from the start agree
+    assert again == first
+
+
+def test_a_state_continues_in_fresh_instances_and_only_the_restored_ones(case):
+    data, open_, rows, serialized = case
+    fresh = Coupled(data, open_, "fresh")
+    restored = fresh.deserialize(serialized)
+    fresh.restore(restored)
+    again = fresh.run(T2)
+    fresh.free(restored)
+    assert again == rows
+    for comp in data["order"]:   # control: one component not restored
+        other = Coupled(data, open_, "control", start=T1)
+        states = other.deserialize(serialized)
+        other.restore(states, skip=(comp,))
+        try:
+            differs = other.run(T1 + other.h)[0][comp] != rows[0][comp]
+        except FMICallException:   # refuses the step the first run took (fresh BhaLumped)
+            differs = True
+        other.free(states)
+        assert differs, f"{comp} not restored gives the same outputs"
+
+
+# --- refusals ---------------------------------------------------------------------------
+
+def started(project_fmus, model: str, name: str, params: dict | None = None) -> Instance:
+    fmu, unzip = project_fmus[model]
+    inst = Instance(fmu, unzip, name)
+    inst.call("setupExperiment", None, 0.0)
+    inst.call("enterInitializationMode")
+    for key, value in (params or {}).items():
+        setter = "setString" if isinstance(value, str) else "setReal"
+        inst.call(setter, inst.vr(key), [value])
+    assert inst.call("exitInitializationMode")[0] == 0
+    return inst
+
+
+def refused_naming(inst: Instance, state, *words: str) -> list[str]:
+    """setFMUstate(state) answered fmi2Error with an error log naming ``words``; the log."""
+    status, _, log = inst.call("setFMUstate", state)
+    messages = [m for s, m in log if s == ERROR]
+    assert status == ERROR and messages, (status, log)
+    assert all(w in messages[0] for w in words), messages
+    return messages
+
+
+def test_a_state_of_another_fmu_is_refused(project_fmus):
+    pipe = started(project_fmus, "DrillPipe", "pipe")
+    bitrock = started(project_fmus, "BitRock", "bitrock")
+    data = pipe.fmu.serializeFMUstate(pipe.fmu.getFMUstate())
+    state = bitrock.fmu.deSerializeFMUstate(data)
+    refused_naming(bitrock, state, "DrillPipe", "BitRock", "nothing was restored")
+
+
+@pytest.mark.parametrize("model, change, words", [
+    ("DrillPipe", {"L": 500.0}, ("structure", "alpha_a")),
+    ("BhaAst", {"model": "BM"}, ("structure", "model", "'AST'", "'BM'")),
+    ("BitRock", {"doc_model": "delay"}, ("structure", "doc_model")),
+    ("LumpedPipe", {"C_p": 1000.0}, ("fixed parameters differ", "C_p")),
+])
+def test_a_state_of_another_structure_or_other_parameters_is_refused(project_fmus, model,
+                                                                     change, words):
+    saved_by = started(project_fmus, model, "saved_by")
+    data = saved_by.fmu.serializeFMUstate(saved_by.fmu.getFMUstate())
+    other = started(project_fmus, model, "other", change)
+    refused_naming(other, other.fmu.deSerializeFMUstate(data), *words)
+    same = started(project_fmus, model, "same")
+    assert same.call("setFMUstate", same.fmu.deSerializeFMUstate(data))[0] == 0
+
+
+def test_a_state_saved_after_initialization_needs_an_initialized_instance(project_fmus):
+    saved_by = started(project_fmus, "BhaAst", "saved_by")
+    data = saved_by.fmu.serializeFMUstate(saved_by.fmu.getFMUstate())
+    fmu, unzip = project_fmus["BhaAst"]
+    fresh = Instance(fmu, unzip, "fresh")
+    refused_naming(fresh, fresh.fmu.deSerializeFMUstate(data), "after fmi2ExitInitializationMode")
+
+
+@pytest.mark.parametrize("damage, words", [
+    (lambda b: b[:-3], ("cannot be read",)),
+    (lambda b: b"not a state" + b, ("cannot be read", "does not start with")),
+    (lambda b: b[:21] + b"\x02" + b[22:], ("cannot be read", "format version 2")),
+])
+def test_unreadable_bytes_are_refused_and_a_good_state_still_restores(project_fmus, damage, words):
+    inst = started(project_fmus, "BitRock", "bitrock")
+    good = inst.fmu.getFMUstate()
+    data = inst.fmu.serializeFMUstate(good)
+    refused_naming(inst, inst.fmu.deSerializeFMUstate(damage(bytes(data))), *words)
+    assert inst.call("setFMUstate", good)[0] == 0   # out of the error state again
+    assert inst.call("doStep", 0.0, 1e-3)[0] == 0
+
