@@ -226,9 +226,31 @@ FORWARD(SetBoolean, (fmi2Component c, VRs vr, size_t n, const fmi2Boolean v[]),
         (f->inner, vr, n, v))
 FORWARD(SetString, (fmi2Component c, VRs vr, size_t n, const fmi2String v[]),
         (f->inner, vr, n, v))
-FORWARD(GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (f->inner, s))
 FORWARD(SetFMUstate, (fmi2Component c, fmi2FMUstate s), (f->inner, s))
-FORWARD(FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (f->inner, s))
+
+/* FMI 2.0 sec. 2.1.8: fmi2FreeFMUstate returns NULL in *s (pythonfmu leaves the pointer). */
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s)
+{
+    Front *f = c;
+    if (__builtin_expect(f->fatal, 0)) return after_fatal(f, "fmi2FreeFMUstate");
+    fmi2Status status = settle(f, inner.FreeFMUstate(f->inner, s));
+    if (status <= fmi2Warning) *s = NULL;
+    return status;
+}
+
+/* FMI 2.0 sec. 2.1.8: with *s != NULL (a state this instance handed out) the new state
+ * replaces that one.  pythonfmu 0.7 overwrites the pointer and the old state would leak,
+ * so it is freed first. */
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s)
+{
+    Front *f = c;
+    if (__builtin_expect(f->fatal, 0)) return after_fatal(f, "fmi2GetFMUstate");
+    if (*s) {
+        fmi2Status freed = fmi2FreeFMUstate(c, s);
+        if (freed > fmi2Warning) return freed;
+    }
+    return settle(f, inner.GetFMUstate(f->inner, s));
+}
 FORWARD(SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size),
         (f->inner, s, size))
 FORWARD(SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),

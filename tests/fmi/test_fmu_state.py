@@ -13,12 +13,15 @@ refused with fmi2Error and a log naming the difference.
 """
 from __future__ import annotations
 
+import ctypes
+import gc
 from pathlib import Path
 
 import pytest
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2FMUstate
 
-from fmi_harness import ERROR, Instance
+from fmi_harness import ERROR, Instance, has_front
 from state_systems import CASES, T1, T2, Coupled, fmpy_instance
 
 
@@ -154,3 +157,26 @@ def test_unreadable_bytes_are_refused_and_a_good_state_still_restores(project_fm
     assert inst.call("setFMUstate", good)[0] == 0   # out of the error state again
     assert inst.call("doStep", 0.0, 1e-3)[0] == 0
 
+
+def test_get_fmu_state_into_a_handed_out_state_replaces_it(project_fmus):
+    """FMI 2.0 sec. 2.1.8: fmi2GetFMUstate with *FMUstate a state handed out before stores
+    the new state in its place (the front frees the old one, which pythonfmu alone would
+    leak); fmi2FreeFMUstate returns NULL in *FMUstate."""
+    if not has_front(project_fmus["LumpedPipe"][0]):
+        pytest.skip("an FMU without the front keeps pythonfmu's answer")
+    inst = started(project_fmus, "LumpedPipe", "reuse")
+    dll, c = inst.fmu.dll, inst.fmu.component
+
+    def alive():
+        gc.collect()
+        return sum(type(o).__name__ == "SavedState" for o in gc.get_objects())
+
+    state = fmi2FMUstate()
+    assert dll.fmi2GetFMUstate(c, ctypes.byref(state)) == 0
+    before = alive()
+    for _ in range(20):
+        assert dll.fmi2GetFMUstate(c, ctypes.byref(state)) == 0
+    assert alive() == before
+    assert inst.call("setFMUstate", state)[0] == 0
+    assert dll.fmi2FreeFMUstate(c, ctypes.byref(state)) == 0
+    assert state.value is None and alive() == before - 1
