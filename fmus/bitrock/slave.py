@@ -69,6 +69,7 @@ class BitRockComponent:
         self.min_step = (self.substeps.min_step if self.br.transport else
                          max(self.substeps.min_step, self.br.delay.min_step()))
         self.y = self.br.y   # the stepper's output vector is the component's
+        self.state_fields = self.br.state_fields()
         warm_up(self, self.dt, np.array([params["V_ss"], params["Omega_ss"], params["U_ss"],
                                          0.0, 0.0, 0.0]))
 

@@ -259,7 +259,8 @@ def build_fmu(slave_script, dest_dir) -> Path:
         # runtime, which the builder does not recognize): set them aside meanwhile.
         loaded = _take_modules(carried, entry_import)
         try:
-            fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged))
+            fmu = Path(FmuBuilder.build_FMU(entry, dest=dest_dir, project_files=staged,
+                                            **cls.model_options))
         finally:
             _take_modules(carried, entry_import)   # the build's imports: not for later runs
             sys.modules.update(loaded)
