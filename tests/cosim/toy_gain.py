@@ -7,6 +7,7 @@ loop are the same Jacobi iteration in any master.
 import numpy as np
 
 from drillcosim.fmus.common.fmi import SteppedSlave, Var
+from drillcosim.fmus.common.state import StateFields
 
 
 class GainStepper:
@@ -15,6 +16,7 @@ class GainStepper:
     def __init__(self, gain, repeat, negate, offset, label):
         self.factor, self.offset = (-1.0 if negate else 1.0) * repeat * gain, offset
         self.y = np.array([offset, float(len(label))])
+        self.state_fields = StateFields()   # nothing besides y
 
     def step(self, t, dt, u):
         self.y[0] = self.factor * u[0] + self.offset

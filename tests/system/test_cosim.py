@@ -81,7 +81,9 @@ numba.njit(lambda x: x[0] + 1.0)(numpy.zeros(1))
 from fmpy import simulate_fmu
 res = simulate_fmu(sys.argv[1], stop_time=0.05, output_interval=0.001, output=["W_L", "T_L"],
                    start_values=json.loads(sys.argv[2]))
-print(json.dumps(dict(W_L=res["W_L"].tolist(), fmus=sys.modules["drillcosim.fmus"].__file__)))
+carried = [m.__file__ for n, m in sys.modules.items() if n.startswith("drillcosim_drillpipe_")
+           and "." not in n and not n.endswith(("_fmu", "_host"))]   # the FMU's own copy
+print(json.dumps(dict(W_L=res["W_L"].tolist(), fmus=carried[0])))
 """
 
 
