@@ -43,6 +43,7 @@ def _sources(folder: Path):
 @pytest.mark.parametrize("component", COMPONENTS)
 def test_component_imports_stay_inside_its_boundary(component):
     allowed = {component} if component == "common" else {component, "common"}
+    allowed.add("_pythonfmu")   # the pythonfmu runtime an FMU carries (drillcosim.cosim.build)
     bad = []
     for path in _sources(FMUS / component):
         for level, module in _imports(path):
