@@ -68,7 +68,11 @@ class Var:
     description.
 
     Parameters are ``fixed`` (read once, when the stepper is built); Real inputs and
-    outputs are ``continuous``, the other types ``discrete``.
+    outputs are ``continuous``, the other types ``discrete``.  An input is ``required``
+    when its start value is no meaningful operating value (a load or a drive that must come
+    from another component or from the system file); the build lists the required inputs
+    in the FMU's manifest and a system leaving one unset is refused
+    (drillcosim.cosim.system).
     """
 
     name: str
@@ -76,6 +80,7 @@ class Var:
     start: float | int | bool | str
     unit: str = ""
     description: str = ""
+    required: bool = False
 
     def __post_init__(self):
         if self.causality not in ("parameter", "input", "output"):
@@ -86,14 +91,17 @@ class Var:
                              f"{type(self.start).__name__}; use float, int, bool or str")
         if self.causality != "parameter" and isinstance(self.start, str):
             raise ValueError(f"Var {self.name!r}: String variables must be parameters")
+        if self.required and self.causality != "input":
+            raise ValueError(f"Var {self.name!r}: only inputs can be required")
 
     @classmethod
     def parameter(cls, name: str, start, unit: str = "", description: str = "") -> "Var":
         return cls(name, "parameter", start, unit, description)
 
     @classmethod
-    def input(cls, name: str, start, unit: str = "", description: str = "") -> "Var":
-        return cls(name, "input", start, unit, description)
+    def input(cls, name: str, start, unit: str = "", description: str = "",
+              required: bool = False) -> "Var":
+        return cls(name, "input", start, unit, description, required)
 
     @classmethod
     def output(cls, name: str, start, unit: str = "", description: str = "") -> "Var":

@@ -82,10 +82,13 @@ PYTHON_MINIMUM = "3.11"
 """pyproject.toml's requires-python."""
 MANIFEST = "drillcosim_fmu.json"
 """resources/<MANIFEST>: the slave class, its module in the components' package (null for a
-script from elsewhere), the carried package's name and the host requirements."""
-COMPONENTS = ("drillpipe", "bitrock", "bha_ast")
-VARIANTS = ("drillpipe/lumped_slave.py", "bha_ast/lumped_slave.py")
-"""Further slave scripts under fmus/: the lumped pipe and BHA of chapters 2 and 4."""
+script from elsewhere), the carried package's name, the host requirements and the inputs
+the slave declares required (Var.required: no meaningful start value; a system must
+connect or set them, drillcosim.cosim.system)."""
+COMPONENTS = ("drillpipe", "bitrock", "bha_ast", "rig")
+VARIANTS = ("drillpipe/lumped_slave.py", "bha_ast/lumped_slave.py", "rig/drawworks_slave.py")
+"""Further slave scripts under fmus/: the lumped pipe and BHA of chapters 2 and 4, the
+drawworks' auto-driller (fmus/rig/slave.py is the top drive)."""
 
 # SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the unit symbols in use.
 _BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -250,7 +253,8 @@ def build_fmu(slave_script, dest_dir) -> Path:
         (stage / REQUIREMENTS_FILE).write_text("\n".join(requires) + "\n")
         (stage / MANIFEST).write_text(json.dumps({
             "class": ident, "module": module, "package": carried,
-            "requires": [r for r in requires if not r.startswith("#")]}, indent=1) + "\n")
+            "requires": [r for r in requires if not r.startswith("#")],
+            "required_inputs": [v.name for v in cls.variables if v.required]}, indent=1) + "\n")
         staged += [stage / REQUIREMENTS_FILE, stage / MANIFEST]
         entry = stage / f"{carried}_fmu.py"
         entry.write_text(_ENTRY.format(ident=ident, module=entry_import, host=f"{carried}_host"))

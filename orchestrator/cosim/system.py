@@ -30,6 +30,9 @@ The macro grid is t_k = start_time + k * macro_step, k = 0..n_steps, with n_step
 round((stop_time - start_time) / macro_step); a ratio further than 1e-9 (relative)
 from an integer is an error, so the last grid point is stop_time up to round-off.
 A BitRock component gets the default bound |d| <= bit.a (:data:`DEFAULT_LIMITS`).
+An input that a project FMU declares required (its start value is no operating value: the
+pipe's rig inputs, the top drive's load torque) must be connected or given a value; a
+system leaving one unset is refused, naming it (:func:`required_inputs`).
 """
 from __future__ import annotations
 
@@ -157,6 +160,7 @@ def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
     for comp in components:
         _check_parameters(f"{where}: components.{comp.name}.parameters", comp,
                           variables[comp.name], connected)
+        _check_required(where, comp, connected)
         _check_with_component(where, comp)
     names = [c.name for c in components]
     order = data.get("order", names)
@@ -297,15 +301,44 @@ def _check_parameters(where: str, comp: Component, variables: dict, connected: s
                                   f"[{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]")
 
 
+def _manifest(fmu: Path) -> dict:
+    """The manifest of a project FMU (resources/drillcosim_fmu.json, written by
+    drillcosim.cosim.build), or {} for an FMU from elsewhere."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            manifest = json.loads(z.read("resources/drillcosim_fmu.json"))
+    except (KeyError, OSError, ValueError, zipfile.BadZipFile):
+        return {}
+    return manifest if isinstance(manifest, dict) else {}
+
+
+def required_inputs(fmu: Path) -> tuple[str, ...]:
+    """The inputs a project FMU declares required (its manifest's ``required_inputs``: no
+    meaningful start value, see drillcosim.fmus.common.fmi.Var); () for other FMUs."""
+    names = _manifest(fmu).get("required_inputs", [])
+    return tuple(n for n in names if isinstance(n, str)) if isinstance(names, list) else ()
+
+
+def _check_required(where: str, comp: Component, connected: set) -> None:
+    """Refuse a component whose required input is neither connected nor given a value."""
+    missing = [v for v in required_inputs(comp.fmu)
+               if (comp.name, v) not in connected and v not in comp.parameters]
+    if missing:
+        raise SystemFileError(
+            f"{where}: components.{comp.name}: required input(s) "
+            f"{', '.join(f'{comp.name}.{v}' for v in missing)} of {comp.model} neither connected "
+            f"nor given a value; connect an output to each or set it in "
+            f"components.{comp.name}.parameters")
+
+
 def project_slave(fmu: Path):
     """The host's own slave class of a project FMU (the class its manifest,
     resources/drillcosim_fmu.json, names in the components' package), else None: an FMU
     from elsewhere is checked by its model description only."""
+    manifest = _manifest(fmu)
     try:
-        with zipfile.ZipFile(fmu) as z:
-            manifest = json.loads(z.read("resources/drillcosim_fmu.json"))
         module, name = manifest["module"], manifest["class"]
-    except (KeyError, OSError, TypeError, ValueError, zipfile.BadZipFile):
+    except KeyError:
         return None
     if not isinstance(module, str) or not isinstance(name, str):
         return None

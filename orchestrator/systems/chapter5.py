@@ -5,7 +5,9 @@ system description (the TOML layout of :mod:`drillcosim.cosim.system`): the thre
 components with their parameters, the steady state of Appendix C.1 as initial state
 (plus the same BHA velocity perturbation as :func:`drillcosim.solvers.chapter5.initial_model`),
 the connections of the architecture's signal contract and the Gauss-Seidel order
-pipe -> bit-rock -> BHA of Algorithm 5.1.
+pipe -> bit-rock -> BHA of Algorithm 5.1.  Optionally a rig drives the pipe's top
+(:mod:`drillcosim.systems.rig`: a top drive for Omega_0, a drawworks for H_0), ahead of the
+pipe in the order; without one the pipe has the prescribed Omega_0 and H_0 of (5.5).
 """
 from __future__ import annotations
 
@@ -14,8 +16,10 @@ import json
 import math
 from pathlib import Path
 
+from drillcosim.fmus.rig.tuning import first_mode_frequency
 from drillcosim.presets import SystemParams
 from drillcosim.solvers.steady_state import steady_state
+from drillcosim.systems.rig import add_rig
 
 FMU_FILES = {"pipe": "DrillPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaAst.fmu"}
 
@@ -65,12 +69,15 @@ def rock_parameters(bitrock) -> dict:
 
 def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: float | None = None,
                        algorithm: str = "gauss-seidel", dV_b: float = 1e-4,
-                       outputs=OUTPUTS, coupling: str = "force") -> dict:
+                       outputs=OUTPUTS, coupling: str = "force", topdrive: dict | None = None,
+                       drawworks: dict | None = None) -> dict:
     """The system description dict (see the module doc); macro_step defaults to the PDE step.
 
     ``coupling``: "force" exchanges W_L, T_L (Algorithm 5.1); "wave" sends the pipe's
     incoming Riemann invariants and lets the BHA close the transmission line
     (fmus/bha_ast/slave.py), stable for macro steps well above the PDE step.
+    ``topdrive`` / ``drawworks``: None (prescribed Omega_0 / H_0) or TopDrive / Drawworks
+    parameter values over those of :func:`rig_defaults`.
     """
     ss = steady_state(system.pipe, system.bha, system.bitrock, system.rig)
     dt = system.pipe.dt
@@ -86,7 +93,7 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: 
            "U_L_init": ss.U_L0, "W_f_init": ss.W_f0, "T_f_init": ss.T_f0,
            "coupling": coupling, "Z_a": system.pipe.Z_a, "Z_t": system.pipe.Z_t}
     interface = {"force": FORCE_COUPLING, "wave": WAVE_COUPLING}[coupling]
-    return {
+    description = {
         "start_time": 0.0, "stop_time": float(t_end),
         "macro_step": float(dt if macro_step is None else macro_step),
         "algorithm": algorithm, "order": ["pipe", "bitrock", "bha"],
@@ -95,6 +102,30 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: 
             name: {"fmu": str(fmu_dir / FMU_FILES[name]), "parameters": params}
             for name, params in (("pipe", pipe), ("bitrock", bitrock), ("bha", bha))},
     }
+    if topdrive is None and drawworks is None:
+        return description
+    return add_rig(description, fmu_dir, topdrive, drawworks, *rig_defaults(system, ss))
+
+
+def stick_slip_frequency(system: SystemParams) -> float:
+    """omega_s [rad/s] of the chapter-5 string: the first torsional mode of the pipe fixed
+    at the top with the BHA's inertia I_a + I_b at the bottom
+    (:func:`drillcosim.fmus.rig.tuning.first_mode_frequency`)."""
+    p, bha = system.pipe, system.bha
+    return first_mode_frequency(p.L, p.c_t, p.rho * p.J * p.L, bha.I_a + bha.I_b)
+
+
+def rig_defaults(system: SystemParams, ss) -> tuple[dict, dict]:
+    """The TopDrive and Drawworks values the chapter-5 string gives (drillcosim.systems.rig):
+    the pipe's Z = J G / c_t and omega_s, the steady start of Appendix C.1 (Omega_0, T_00),
+    the pipe's step; W_string = W_g (the BHA's weight, C.7) and W_set = W_g - H_0."""
+    W_g = system.bha.M * system.bha.g
+    topdrive = {"Z": system.pipe.Z_t, "omega_s": stick_slip_frequency(system),
+                "dt": system.pipe.dt, "Omega_init": ss.Omega_0, "T0_init": ss.T_00,
+                "Omega_set": system.rig.Omega_0}
+    drawworks = {"W_string": W_g, "H_max": W_g, "W_set": W_g - system.rig.H_0,
+                 "H_init": system.rig.H_0, "dt": system.pipe.dt}
+    return topdrive, drawworks
 
 
 def _toml_value(v) -> str:

@@ -24,15 +24,24 @@ BM and W_s - W_bs for AST, with W_bs on the section below the tool
 Where the schemes differ: the monolithic run stops at the first bit bounce (d_n < 0), the
 bit-rock FMU goes on with the lost-contact law (W_c = T_c = W_f_max = 0) and counts the
 steps; backward rotation is handled alike by the bit-rock parameter ``backward``.
+
+Rig control: the lumped pipe takes the top-drive speed Omega_0 as an input and gives its
+surface torque T_0 = C_p theta, so the same TopDrive (and Drawworks) plug in ahead of it
+(:mod:`drillcosim.systems.rig`).  The lumped pipe has no wave impedance; the top drive gets
+Z = sqrt(C_p I_a), the impedance of a uniform pipe with the stiffness C_p and the inertia
+lumped above the tool (for a uniform pipe J G / c_t = sqrt((G J / L) (rho J L))), and
+omega_s = sqrt(C_p / (I_a + I_b)), the string's one torsional mode with the top fixed.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from drillcosim.systems.chapter5 import CONNECTIONS as BASE_CONNECTIONS
 from drillcosim.systems.chapter5 import FORCE_COUPLING, parameter_values, rock_parameters
 from drillcosim.solvers.lumped import DT, PERTURBATION, initial_state, nominal_state, weights
 from drillcosim.presets import SystemParams
+from drillcosim.systems.rig import add_rig
 
 FMU_FILES = {"pipe": "LumpedPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaLumped.fmu"}
 
@@ -51,10 +60,13 @@ OUTPUTS = ("bha.U_b", "bha.V_b", "bha.Phi_b", "bha.Omega_b", "bha.U_L", "bha.V_L
 def system_description(system: SystemParams, fmu_dir, t_end: float, dt: float = DT,
                        macro_step: float | None = None, algorithm: str = "gauss-seidel",
                        perturbation: float = PERTURBATION, U_b_start: float = 0.0,
-                       backward: str = "stop", outputs=OUTPUTS) -> dict:
+                       backward: str = "stop", outputs=OUTPUTS, topdrive: dict | None = None,
+                       drawworks: dict | None = None) -> dict:
     """The system description dict (module doc); macro_step defaults to the step dt.
 
     ``perturbation``, ``U_b_start``, ``backward`` as in :func:`drillcosim.solvers.lumped.simulate`.
+    ``topdrive`` / ``drawworks``: None (prescribed Omega_0 / H_0) or TopDrive / Drawworks
+    parameter values over the defaults of the module doc.
     """
     nom = nominal_state(system)
     init = initial_state(system, nom, perturbation, U_b_start)
@@ -75,7 +87,7 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, dt: float = 
            "W_f_init": -lam[0], "T_f_init": -lam[1],
            **{f"lambda_T_{k}_init": v for k, v in zip(("a", "t", "ba", "bt"), lam_T)}}
     fmu_dir = Path(fmu_dir)
-    return {
+    description = {
         "start_time": 0.0, "stop_time": float(t_end),
         "macro_step": float(dt if macro_step is None else macro_step),
         "algorithm": algorithm, "order": ["pipe", "bitrock", "bha"],
@@ -84,3 +96,13 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, dt: float = 
             name: {"fmu": str(fmu_dir / FMU_FILES[name]), "parameters": params}
             for name, params in (("pipe", pipe), ("bitrock", bitrock), ("bha", bha))},
     }
+    if topdrive is None and drawworks is None:
+        return description
+    C_p, bha, W_s = system.pipe.C_p, system.bha, system.pipe.W_s
+    topdrive_defaults = {"Z": math.sqrt(C_p * bha.I_a), "omega_s": math.sqrt(C_p / (bha.I_a + bha.I_b)),
+                         "dt": dt, "Omega_init": rig.Omega_0, "T0_init": C_p * init.theta,
+                         "Omega_set": rig.Omega_0}
+    drawworks_defaults = {"W_string": W_s, "H_max": W_s, "W_set": W_s - rig.H_0,
+                          "H_init": rig.H_0, "dt": dt}
+    return add_rig(description, fmu_dir, topdrive, drawworks, topdrive_defaults,
+                   drawworks_defaults)
