@@ -14,7 +14,7 @@ from drillcosim.cosim.fmi_shim import compiler
 from fmi_harness import has_front
 
 HERE = Path(__file__).parent
-MODELS = ("DrillPipe", "BitRock", "BhaAst", "LumpedPipe", "BhaLumped")
+MODELS = ("DrillPipe", "BitRock", "BhaAst", "LumpedPipe", "BhaLumped", "TopDrive", "Drawworks")
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def results(project_fmus):
     return out
 
 
-def test_the_five_project_fmus_are_checked(results):
+def test_every_project_fmu_is_checked(results):
     assert sorted(results) == sorted(MODELS)
 
 

@@ -14,11 +14,14 @@ from drillcosim.fmus.bitrock.slave import BitRock
 from drillcosim.fmus.common.substeps import MIN_STEP_FRACTION
 from drillcosim.fmus.drillpipe.lumped_slave import LumpedPipe
 from drillcosim.fmus.drillpipe.slave import DrillPipe
+from drillcosim.fmus.rig.drawworks_slave import Drawworks
+from drillcosim.fmus.rig.slave import TopDrive
 from fmi_checks import INPUTS, started
 from fmi_harness import ERROR, OK
 
 SLAVES = {"DrillPipe": DrillPipe, "BitRock": BitRock, "BhaAst": BhaAst,
-          "LumpedPipe": LumpedPipe, "BhaLumped": BhaLumped}
+          "LumpedPipe": LumpedPipe, "BhaLumped": BhaLumped, "TopDrive": TopDrive,
+          "Drawworks": Drawworks}
 N_STEPS = 40
 
 

@@ -73,7 +73,7 @@ PROBE = """
 
 def test_fmus_ssp_and_drillstring_run_in_a_fresh_venv(venv, project_fmus, tmp_path):
     paths = [project_fmus[n][0] for n in ("DrillPipe", "BitRock", "BhaAst", "LumpedPipe",
-                                          "BhaLumped")]
+                                          "BhaLumped", "TopDrive", "Drawworks")]
     system = chapter5(model="AST")
     fmu_dir = tmp_path / "fmus"
     fmu_dir.mkdir()
