@@ -332,7 +332,11 @@ def test_c_and_python_topdrive_give_the_same_records(topdrive_fmu, fmu_dir, tmp_
     from drillcosim.cosim.build import build_fmu
     python_fmu = build_fmu(python_topdrive_script(), tmp_path)
     data = drill_string(fmu_dir)
-    params = {"controller": controller, "Z": chapter5(model="AST", L=L_PIPE).pipe.Z_t, **gains}
+    # every parameter given, so neither FMU's own defaults enter
+    shared = {n: start for n, _, causality, start, _ in VARIABLES
+              if causality == "parameter" and n in ("J_td", "kp", "ki", "T_max", "tau_f")}
+    params = {**shared, "controller": controller, "Z": chapter5(model="AST", L=L_PIPE).pipe.Z_t,
+              **gains}
     runs = [run(with_topdrive(data, fmu, params), tmp_path / f"{name}.toml")
             for name, fmu in (("c", topdrive_fmu), ("python", python_fmu))]
     np.testing.assert_array_equal(runs[0].time, runs[1].time)
