@@ -225,8 +225,9 @@ def ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, W_a, W_b, W_L, T_L, W_c, T_c, 
     F_s = K_b s + D_b (V_L - V_b) is the spring-damper force at the compression s = U_L - U_b
     and T_a = T_L - D_phi_a Omega_L the torque on the upper section, Omega_L from (5.46):
     H = [-F_s + W_L + W_a + T_a/alpha, F_s + W_b - W_c - T_a/alpha, T_a - T_c - D_phi_b Omega_b].
-    W_a, W_b: weights of the sections above / below the tool (chapter 5: M_a g, M_b g;
-    the lumped models carry the upper weight in W_L and pass W_a = 0).
+    W_a, W_b: weights of the sections above / below the tool that the BHA carries itself
+    (chapter 5: M_a g, M_b g; under the lumped pipe of chapters 2/4 the upper weight is in
+    W_L and W_a = 0; docs/architecture.md, "Interface convention").
     """
     F_s = K_b * s + D_b * (V_L - V_b)
     T_a = T_L - D_phi_a * ast_omega_L(alpha, V_L, V_b, Omega_b)

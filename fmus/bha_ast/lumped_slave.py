@@ -4,7 +4,9 @@ in the same implicit step (:mod:`drillcosim.fmus.bha_ast.spatial`).
 
 Parameters: the BHA (as the chapter-5 BHA FMU), the stabilizer (Theta, Delta, mu_w, R,
 B_F, M_BHA; Theta = 0 switches the spatial friction off), W_bs (AST: the submerged
-weight of the section below the tool; the upper one comes with the pipe's W_L), the
+weight of the section below the tool), W_as (the weight of the section the pipe joins,
+above the tool, BM the whole BHA, that the BHA carries itself: 0 under the lumped pipe of
+chapters 2/4, whose W_L holds it; M_a g, or M g for BM, under the distributed pipe), the
 internal step dt and the initial state.  Inputs and outputs as the chapter-5 BHA FMU,
 plus the stabilizer forces lambda_T_* and the block sweeps of the last contact solve.
 The pipe's W_L, T_L and the bit-rock law are held over the macro step (sub-steps of at
@@ -23,9 +25,14 @@ from .stabilizer_params import StabilizerParams
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.state import StateFields
 from ..common.substeps import Substeps, warm_up
+from ..common.validation import check_range
+from ..common.weights import LOWER, UPPER, Weights, bha_bodies
 
 _BHA = BHAParams()
 _W_BS = StabilizerParams().B_F * _BHA.M_b * _BHA.g
+W_AS_MAX = 1e6 * 30.0
+"""Largest W_as [N] (chosen: 1000 t, the bound of BHAParams.M_a, at 30 m/s2, that of
+BHAParams.g)."""
 DT = 2e-3
 """Default internal step [s]: the step of the chapter-2/4 solver (drillcosim.solvers.lumped.DT,
 where its convergence is measured)."""
@@ -46,6 +53,7 @@ class LumpedBHAComponent:
         self.min_step = self.substeps.min_step
         self.ast = p.model == "AST"
         self.W_bs = params["W_bs"]
+        self.W_as = check_range("BhaLumped.W_as", params["W_as"], 0.0, W_AS_MAX)
         self.Minv, self.Wc, self.G = lumped_matrices(p, st.R, self.dt)
         self._G_short = self.G.copy()   # the Delassus matrix of a shorter step (_delassus)
         self._short = self.dt
@@ -82,14 +90,14 @@ class LumpedBHAComponent:
             if self.ast:
                 sweeps, ok = ast_lumped_step(
                     length, self.Minv, self.Wc, G, p.alpha, p.K_b, p.D_b, p.D_phi_a,
-                    p.D_phi_b, self.W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, self.rho_1,
-                    self.rho_2, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q, self.u,
-                    self.lam, self.H, self.gam)
+                    p.D_phi_b, self.W_as, self.W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
+                    self.rho_1, self.rho_2, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q,
+                    self.u, self.lam, self.H, self.gam)
             else:
                 sweeps, ok = bm_lumped_step(
-                    length, self.Minv, self.Wc, G, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
-                    f_ratio, self.rho_1, p.prox_tol, p.prox_max_iter, MAX_SWEEPS, self.q,
-                    self.u, self.lam, self.H, self.gam)
+                    length, self.Minv, self.Wc, G, p.D_phi, self.W_as, W_L, T_L, W_c, T_c,
+                    W_f_max, f_ratio, self.rho_1, p.prox_tol, p.prox_max_iter, MAX_SWEEPS,
+                    self.q, self.u, self.lam, self.H, self.gam)
             self.sweeps = int(sweeps)
             where = f"bha_ast ({p.model}, lumped) at t = {t + j * length!r} s"
             if not ok:
@@ -139,6 +147,10 @@ class BhaLumped(SteppedSlave):
         *parameter_vars(StabilizerParams),
         Var.parameter("W_bs", _W_BS, "N", "AST: submerged weight below the tool (4.38; default "
                       "B_F M_b g)"),
+        Var.parameter("W_as", 0.0, "N", "weight of the section the pipe joins (above the tool; "
+                      "BM: the whole BHA) carried by the BHA itself; 0 (chosen: chapters 2/4, the "
+                      "lumped pipe's W_L holds it, 2.3 / 2.5); M_a g (BM: M g) under the "
+                      "distributed pipe (5.18b / 5.22b)"),
         Var.parameter("dt", DT, "s", "internal time step"),
         Var.parameter("U_L_init", 0.0, "m", "initial position above the AST (AST only)"),
         Var.parameter("U_b_init", 0.0, "m", "initial bit position"),
@@ -163,3 +175,14 @@ class BhaLumped(SteppedSlave):
 
     def make_stepper(self, params):
         return LumpedBHAComponent(params)
+
+    @classmethod
+    def interface_weights(cls, params) -> Weights:
+        """W_bs on the section below the tool (AST, 2.5 / 4.38b; BM has none) and W_as on
+        the one the pipe joins when it is not 0 (0: the pipe's W_L carries it, 2.3 / 2.5)."""
+        model = build_params(BHAParams, params).model
+        carries = {UPPER: params["W_as"]} if params["W_as"] != 0.0 else {}
+        if model == "AST":
+            carries[LOWER] = params["W_bs"]
+        return Weights("bha", carries, bha_bodies(model),
+                       how=f"{model}: W_as = {params['W_as']!r} N, W_bs = {params['W_bs']!r} N")

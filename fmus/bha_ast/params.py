@@ -61,6 +61,14 @@ class BHAParams(Validated):
         return self.I_a + self.I_b
 
     @property
+    def gravity_loads(self) -> tuple[float, ...]:
+        """The weights the chapter-5 BHA carries itself [N]: BM (M g,) = W_g (5.18b); AST
+        (M_a g, M_b g) above and below the tool (5.22b, C.12)."""
+        if self.model == "BM":
+            return (self.M * self.g,)
+        return (self.M_a * self.g, self.M_b * self.g)
+
+    @property
     def D_phi(self) -> float:
         """BM torsional damping D_phi = D_phi_a + D_phi_b [N m s/rad] (5.18b)."""
         return self.D_phi_a + self.D_phi_b

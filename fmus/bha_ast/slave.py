@@ -32,6 +32,7 @@ from .stepper import BHAStepError, BHAStepper
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from ..common.validation import check_choice, check_range
+from ..common.weights import Weights, bha_bodies
 
 COUPLINGS = ("force", "wave")
 DT = 1e-3
@@ -120,3 +121,11 @@ class BhaAst(SteppedSlave):
 
     def make_stepper(self, params):
         return BHAComponent(params)
+
+    @classmethod
+    def interface_weights(cls, params) -> Weights:
+        """Chapter 5: the BHA carries all its weights itself (BM W_g = M g, 5.18b; AST M_a g
+        above and M_b g below the tool, 5.22b), so W_L must carry none."""
+        p = build_params(BHAParams, params)
+        return Weights("bha", dict(zip(bha_bodies(p.model), p.gravity_loads)),
+                       bha_bodies(p.model), how=f"{p.model}: its own gravity loads (5.18b / 5.22b)")

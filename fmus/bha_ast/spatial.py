@@ -429,20 +429,22 @@ def moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol, max_i
 
 
 @njit(cache=True)
-def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
+def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_a, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
                    tol, max_iter, max_sweeps, q, u, lam, H, gam):
     """One Moreau-midpoint step of the lumped BM model, eqs. (2.2)-(2.3) / (4.27)-(4.31).
 
     q = [U_b, Phi_b], u = [V_b, Omega_b], Minv = diag(1/M, 1/I), Wc from
     :func:`bm_contact_directions`, G from :func:`delassus`.  W_L, T_L: force and torque of
-    the lumped pipe at (t^M, q^M, u^B) (W_s - H_0 - D V_b and C_p (Omega_0 t - Phi_b),
-    :mod:`drillcosim.fmus.drillpipe.lumped`); H = [W_L - W_c, T_L - T_c - D_phi Omega_b] (2.3).
+    the pipe at (t^M, q^M, u^B); H = [W_L + W_a - W_c, T_L - T_c - D_phi Omega_b] (2.3 with
+    5.18b's weight term).  W_a: the BHA's weight when it carries it itself (under the
+    distributed pipe: W_g = M g, 5.18b); 0 under the lumped pipe, whose W_L = W_s - H_0 - D V_b
+    already holds it (:mod:`drillcosim.fmus.drillpipe.lumped`).
     H (2) and gam (4) are work space.  Returns (sweeps, converged).
     """
     h = 0.5 * dt
     q[0] += h * u[0]
     q[1] += h * u[1]
-    H[0] = W_L - W_c
+    H[0] = W_L + W_a - W_c
     H[1] = T_L - T_c - D_phi * u[1]
     sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, 0.0, tol,
                                max_iter, max_sweeps, u, lam, gam)
@@ -452,23 +454,25 @@ def bm_lumped_step(dt, Minv, Wc, G, D_phi, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
 
 
 @njit(cache=True)
-def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_bs, W_L, T_L, W_c,
-                    T_c, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, q, u, lam,
-                    H, gam):
+def ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b, W_as, W_bs, W_L, T_L,
+                    W_c, T_c, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, q, u,
+                    lam, H, gam):
     """One Moreau-midpoint step of the lumped AST model, eqs. (2.4)-(2.5) / (4.32)-(4.38).
 
     q = [U, U_b, Phi_b], u = [V, V_b, Omega_b]; Minv from
     :func:`drillcosim.fmus.bha_ast.kernels.ast_inverse_mass` (the mass matrix of 2.5 / 4.38a), Wc from
     :func:`ast_contact_directions`.  W_L = W_as - H_0 - D V and T_L = C_p (Omega_0 t - Phi)
     act on the upper section (Phi = Y of 2.5, from the spline), W_bs on the lower one:
-    H from :func:`drillcosim.fmus.bha_ast.kernels.ast_forces` with W_a = 0 (the weight is in W_L).
+    H from :func:`drillcosim.fmus.bha_ast.kernels.ast_forces` with W_a = W_as, the upper
+    weight the BHA carries itself: 0 under the lumped pipe (W_as is in W_L), M_a g under
+    the distributed one (5.22b).
     H (3) and gam (6) are work space.  Returns (sweeps, converged).
     """
     h = 0.5 * dt
     q[0] += h * u[0]
     q[1] += h * u[1]
     q[2] += h * u[2]
-    H[0], H[1], H[2] = ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, 0.0, W_bs, W_L, T_L, W_c,
+    H[0], H[1], H[2] = ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, W_as, W_bs, W_L, T_L, W_c,
                                   T_c, q[0] - q[1], u[0], u[1], u[2])
     sweeps, ok = moreau_update(dt, Minv, Wc, G, H, W_f_max, f_ratio, rho_1, rho_2, tol,
                                max_iter, max_sweeps, u, lam, gam)

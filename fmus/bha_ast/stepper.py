@@ -52,10 +52,10 @@ class BHAStepper:
         p = params
         if self.ast:
             self._constants = np.array([p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b,
-                                        p.M_a * p.g, p.M_b * p.g])
+                                        *p.gravity_loads])
         else:
             self.Minv = np.zeros((3, 3))
-            self._constants = np.array([p.M, p.I, p.D_phi, p.M * p.g])
+            self._constants = np.array([p.M, p.I, p.D_phi, *p.gravity_loads])
         self._saved = np.empty((3, 3))
         self._used = np.zeros(2)
         self._inputs = np.zeros(8)

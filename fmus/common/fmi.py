@@ -600,6 +600,14 @@ class SteppedSlave(Fmi2Slave):
         """Build the stepper from the parameter values (called in initialization mode)."""
         raise NotImplementedError(f"{type(self).__name__} must implement make_stepper")
 
+    @classmethod
+    def parameter_values(cls, given: Mapping[str, Any]) -> dict[str, Any]:
+        """The parameter values an instance builds its stepper from: the declared start
+        values, with those of ``given`` (e.g. a system file's) cast to their FMI types."""
+        params = {v.name: v.start for v in cls.variables if v.causality == "parameter"}
+        params.update({k: type(params[k])(v) for k, v in given.items() if k in params})
+        return params
+
     def _bind(self, stepper) -> str | None:
         """Take the stepper's output array; return a failure cause if it breaks the contract."""
         for kind, names in (("inputs", self._input_names), ("outputs", self._output_names)):

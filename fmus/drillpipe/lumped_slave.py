@@ -18,6 +18,7 @@ import numpy as np
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.state import StateFields
 from ..common.substeps import warm_up
+from ..common.weights import UPPER, Weights
 from .lumped import (lumped_pipe_forces, lumped_pipe_surface,
                                    lumped_pipe_twist_step, midpoint_interval)
 from .lumped_params import LumpedPipeParams
@@ -79,3 +80,10 @@ class LumpedPipe(SteppedSlave):
 
     def make_stepper(self, params):
         return LumpedPipeComponent(params)
+
+    @classmethod
+    def interface_weights(cls, params) -> Weights:
+        """W_L = W_s - H_0 - D V_L (2.3 / 4.28) carries W_s, the submerged weight of the
+        lumped mass the pipe is part of: the upper body (the whole string for BM; for
+        AST W_s - W_bs, the string above the tool, 2.5 / 4.38)."""
+        return Weights("pipe", {UPPER: params["W_s"]}, how="W_L = W_s - H_0 - D V_L (2.3)")

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
+from ..common.weights import Weights
 from .params import DrillPipeParams
 from .stepper import NonFiniteStateError, PipeStepper
 
@@ -72,3 +73,9 @@ class DrillPipe(SteppedSlave):
 
     def make_stepper(self, params):
         return PipeComponent(params)
+
+    @classmethod
+    def interface_weights(cls, params) -> Weights:
+        """No weight in W_L: (5.2b) has no gravity term and W(0) = -H_0 (5.5a), so W_L is
+        the hook-load passed down the pipe, plus its waves and damping."""
+        return Weights("pipe", {}, how="W_L from the wave PDEs (5.2, 5.43a), no gravity")

@@ -158,6 +158,8 @@ def parse_system(data: dict, base_dir=".", source: str = "<dict>") -> System:
         _check_parameters(f"{where}: components.{comp.name}.parameters", comp,
                           variables[comp.name], connected)
         _check_with_component(where, comp)
+    from drillcosim.cosim.conventions import check_weights   # imports this module
+    check_weights(where, components, connections)
     names = [c.name for c in components]
     order = data.get("order", names)
     if not isinstance(order, list) or sorted(map(str, order)) != sorted(names):

@@ -144,13 +144,14 @@ def _run(ast, no_cut, k0, n_steps, dt, stride,
         V_b_B = u[ib]
         Om_b_B = u[nd - 1]
         if ast:
+            # the upper weight is in the lumped pipe's W_L (W_a = 0)
             sweeps, ok = ast_lumped_step(dt, Minv, Wc, G, alpha, K_b, D_b, D_phi_a, D_phi_b,
-                                         W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
+                                         0.0, W_bs, W_L, T_L, W_c, T_c, W_f_max, f_ratio, rho_1,
                                          rho_2, tol, max_iter, max_sweeps, q, u, lam, H, gam)
         else:
-            sweeps, ok = bm_lumped_step(dt, Minv, Wc, G, D_phi_a + D_phi_b, W_L, T_L, W_c, T_c,
-                                        W_f_max, f_ratio, rho_1, tol, max_iter, max_sweeps, q, u,
-                                        lam, H, gam)
+            sweeps, ok = bm_lumped_step(dt, Minv, Wc, G, D_phi_a + D_phi_b, 0.0, W_L, T_L, W_c,
+                                        T_c, W_f_max, f_ratio, rho_1, tol, max_iter, max_sweeps,
+                                        q, u, lam, H, gam)
         finite = True
         for i in range(nd):
             finite = finite and np.isfinite(q[i]) and np.isfinite(u[i])

@@ -81,7 +81,8 @@ def _ast_matrices(p, dt, R):
 
 def test_without_stabilizer_friction_the_steps_equal_the_chapter5_kernels():
     """Theta = 0 (rho = 0): bm_lumped_step / ast_lumped_step equal bm_step / ast_step with
-    the lumped pipe's W_L, T_L (the weight of chapter 5's W_g moved into W_L)."""
+    the same forces and the chapter-5 weights carried by the step (W_a = W_g = M g for BM,
+    W_a = M_a g above the AST)."""
     p, dt, R = BHAParams(), 1e-3, 0.0829
     Minv2, Wc2, G2 = spatial.bm_matrices(p.M, p.I, R, dt)
     Minv3, Wc3, G3 = _ast_matrices(p, dt, R)
@@ -91,11 +92,11 @@ def test_without_stabilizer_friction_the_steps_equal_the_chapter5_kernels():
         W_f_max, f_ratio = 93e3, 0.05
         q0, u0 = RNG.normal(size=2), RNG.normal(size=2) * [0.01, 5]
         q, u, lam = q0.copy(), u0.copy(), np.zeros(2)
-        kernels.bm_step(dt, p.M, p.I, p.D_phi, 0.0, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
+        kernels.bm_step(dt, p.M, p.I, p.D_phi, p.M * p.g, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
                         p.prox_tol, 200, q, u, lam)
         q2, u2, lam2 = q0.copy(), u0.copy(), np.zeros(4)
-        ok = spatial.bm_lumped_step(dt, Minv2, Wc2, G2, p.D_phi, W_L, T_L, W_c, T_c, W_f_max,
-                                    f_ratio, 0.0, p.prox_tol, 200, 100, q2, u2, lam2,
+        ok = spatial.bm_lumped_step(dt, Minv2, Wc2, G2, p.D_phi, p.M * p.g, W_L, T_L, W_c, T_c,
+                                    W_f_max, f_ratio, 0.0, p.prox_tol, 200, 100, q2, u2, lam2,
                                     np.empty(2), np.empty(4))[1]
         assert ok
         # a few ulps: dt*(1/M)*lam against (dt/M)*lam
@@ -103,13 +104,14 @@ def test_without_stabilizer_friction_the_steps_equal_the_chapter5_kernels():
         np.testing.assert_allclose(lam2[:2], lam, rtol=1e-12, atol=1e-9)
         q0, u0 = RNG.normal(size=3) * 0.01, RNG.normal(size=3) * [0.01, 0.01, 5]
         q, u, lam = q0.copy(), u0.copy(), np.zeros(2)
-        ok1 = kernels.ast_step(dt, Minv3, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, 0.0, 4e4,
-                               W_L, T_L, W_c, T_c, W_f_max, f_ratio, p.prox_tol, 200, q, u, lam)[1]
+        ok1 = kernels.ast_step(dt, Minv3, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b,
+                               p.M_a * p.g, 4e4, W_L, T_L, W_c, T_c, W_f_max, f_ratio,
+                               p.prox_tol, 200, q, u, lam)[1]
         q3, u3, lam3 = q0.copy(), u0.copy(), np.zeros(6)
         ok2 = spatial.ast_lumped_step(dt, Minv3, Wc3, G3, p.alpha, p.K_b, p.D_b, p.D_phi_a,
-                                      p.D_phi_b, 4e4, W_L, T_L, W_c, T_c, W_f_max, f_ratio, 0.0,
-                                      0.0, p.prox_tol, 200, 100, q3, u3, lam3, np.empty(3),
-                                      np.empty(6))[1]
+                                      p.D_phi_b, p.M_a * p.g, 4e4, W_L, T_L, W_c, T_c, W_f_max,
+                                      f_ratio, 0.0, 0.0, p.prox_tol, 200, 100, q3, u3, lam3,
+                                      np.empty(3), np.empty(6))[1]
         assert ok1 == ok2
         if ok1:
             # the JOR iterates stop within tol = 1e-12 of their sets: same fixed point
@@ -159,7 +161,7 @@ def test_kernel_parity_with_py_func():
         outs = []
         for f in (spatial.ast_lumped_step, spatial.ast_lumped_step.py_func):
             q, u, lam = q0.copy(), u0.copy(), np.zeros(6)
-            r = f(dt, Minv3, Wc3, G3, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, 4e4, 1e5,
+            r = f(dt, Minv3, Wc3, G3, p.alpha, p.K_b, p.D_b, p.D_phi_a, p.D_phi_b, 0.0, 4e4, 1e5,
                   5e3, 5e4, 2e3, 93e3, 0.05, 3e4, 2e4, p.prox_tol, 200, 1000, q, u, lam,
                   np.empty(3), np.empty(6))
             outs.append((r, q, u, lam))
