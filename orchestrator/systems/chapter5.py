@@ -6,6 +6,14 @@ components with their parameters, the steady state of Appendix C.1 as initial st
 (plus the same BHA velocity perturbation as :func:`drillcosim.solvers.chapter5.initial_model`),
 the connections of the architecture's signal contract and the Gauss-Seidel order
 pipe -> bit-rock -> BHA of Algorithm 5.1.
+
+The BHA is the chapter-5 one (BhaAst.fmu, ``bha="ast"``) or the lumped BHA of chapters 2/4
+with the stabilizer friction of ``system.stabilizer`` (BhaLumped.fmu, ``bha="lumped"``),
+given the chapter-5 weights: it carries M_a g above and M_b g below the tool itself (BM:
+M g), W_as and W_bs, since the distributed pipe's W_L carries none (docs/architecture.md,
+"Interface convention").  The chapter-5 weights are not buoyed (5.18b, 5.22b), while the
+stabilizer's normal force is (2.19, B_F).  Its initial state is the same steady state,
+which leaves the stabilizer friction out: with Theta > 0 the run starts off its balance.
 """
 from __future__ import annotations
 
@@ -18,6 +26,7 @@ from drillcosim.presets import SystemParams
 from drillcosim.solvers.steady_state import steady_state
 
 FMU_FILES = {"pipe": "DrillPipe.fmu", "bitrock": "BitRock.fmu", "bha": "BhaAst.fmu"}
+BHA_FILES = {"ast": "BhaAst.fmu", "lumped": "BhaLumped.fmu"}
 
 # The pipe -> BHA half of the interface: forces (Algorithm 5.1) or incoming waves.
 FORCE_COUPLING = (("pipe.W_L", "bha.W_L"), ("pipe.T_L", "bha.T_L"))
@@ -65,13 +74,17 @@ def rock_parameters(bitrock) -> dict:
 
 def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: float | None = None,
                        algorithm: str = "gauss-seidel", dV_b: float = 1e-4,
-                       outputs=OUTPUTS, coupling: str = "force") -> dict:
+                       outputs=OUTPUTS, coupling: str = "force", bha: str = "ast") -> dict:
     """The system description dict (see the module doc); macro_step defaults to the PDE step.
 
     ``coupling``: "force" exchanges W_L, T_L (Algorithm 5.1); "wave" sends the pipe's
     incoming Riemann invariants and lets the BHA close the transmission line
-    (fmus/bha_ast/slave.py), stable for macro steps well above the PDE step.
+    (fmus/bha_ast/slave.py), stable for macro steps well above the PDE step; only the
+    chapter-5 BHA has it.  ``bha``: "ast" (BhaAst.fmu) or "lumped" (BhaLumped.fmu).
     """
+    if bha not in BHA_FILES or (bha == "lumped" and coupling != "force"):
+        raise ValueError(f"bha = {bha!r}, coupling = {coupling!r}: choose bha in "
+                         f"{sorted(BHA_FILES)}; the lumped BHA takes the force coupling only")
     ss = steady_state(system.pipe, system.bha, system.bitrock, system.rig)
     dt = system.pipe.dt
     V_init = ss.V_0 + dV_b
@@ -82,19 +95,34 @@ def system_description(system: SystemParams, fmu_dir, t_end: float, macro_step: 
     br = system.bitrock
     bitrock = {**parameter_values(br.bit, "bit."), **rock_parameters(br), "doc_model": br.doc_model,
                "n_theta": br.n_theta, "dt": dt, "V_ss": ss.V_0, "Omega_ss": ss.Omega_0}
-    bha = {**parameter_values(system.bha), "dt": dt, "V_init": V_init, "Omega_init": ss.Omega_0,
-           "U_L_init": ss.U_L0, "W_f_init": ss.W_f0, "T_f_init": ss.T_f0,
-           "coupling": coupling, "Z_a": system.pipe.Z_a, "Z_t": system.pipe.Z_t}
+    init = {"dt": dt, "Omega_init": ss.Omega_0, "U_L_init": ss.U_L0, "W_f_init": ss.W_f0,
+            "T_f_init": ss.T_f0}
+    if bha == "ast":
+        bha_params = {**parameter_values(system.bha), **init, "V_init": V_init,
+                      "coupling": coupling, "Z_a": system.pipe.Z_a, "Z_t": system.pipe.Z_t}
+    else:
+        bha_params = {**lumped_bha_weights(system.bha), **init, **parameter_values(system.bha),
+                      **parameter_values(system.stabilizer), "V_L_init": V_init,
+                      "V_b_init": V_init}
     interface = {"force": FORCE_COUPLING, "wave": WAVE_COUPLING}[coupling]
+    files = {**FMU_FILES, "bha": BHA_FILES[bha]}
     return {
         "start_time": 0.0, "stop_time": float(t_end),
         "macro_step": float(dt if macro_step is None else macro_step),
         "algorithm": algorithm, "order": ["pipe", "bitrock", "bha"],
         "outputs": list(outputs), "connections": [list(c) for c in interface + CONNECTIONS],
         "components": {
-            name: {"fmu": str(fmu_dir / FMU_FILES[name]), "parameters": params}
-            for name, params in (("pipe", pipe), ("bitrock", bitrock), ("bha", bha))},
+            name: {"fmu": str(fmu_dir / files[name]), "parameters": params}
+            for name, params in (("pipe", pipe), ("bitrock", bitrock), ("bha", bha_params))},
     }
+
+
+def lumped_bha_weights(bha) -> dict:
+    """BhaLumped's W_as, W_bs carrying the chapter-5 weights of a BHAParams itself: the
+    gravity loads of BhaAst (BHAParams.gravity_loads: BM M g, AST M_a g and M_b g), the
+    lower one unused by BM (set to 0)."""
+    loads = bha.gravity_loads
+    return {"W_as": loads[0], "W_bs": loads[1] if len(loads) > 1 else 0.0}
 
 
 def _toml_value(v) -> str:
