@@ -3,7 +3,8 @@
 Prints the simulated-time / wall-time ratio of
 - the monolithic solver at L = 1000 m on the default grid (dt = 1 ms; goal >= 1500),
 - the co-simulation of the three FMUs by the project's master at macro step = PDE step
-  (goal >= 30) and at 10 x the PDE step,
+  (goal >= 30) and at 10 x the PDE step, and with a TopDrive in the loop (four FMUs)
+  against the three FMUs in the same call (goal: >= 0.75 of their speed),
 and the per-step cost split of the co-simulation: time inside doStep (kernels, adapters,
 pythonfmu) against the FMI get/set calls and the master's own loop.
 Run: python3 bench/bench_chapter5.py   (about 30 s; FMUs are built into a temp folder)
@@ -31,8 +32,9 @@ def monolithic_ratio(model: str, t_end: float = 100.0) -> float:
     return t_end / (time.perf_counter() - t0)
 
 
-def cosim_ratio(fmu_dir: Path, model: str, macro: float, t_end: float):
-    data = system_description(chapter5(model=model), fmu_dir, t_end, macro_step=macro)
+def cosim_ratio(fmu_dir: Path, model: str, macro: float, t_end: float, topdrive=None):
+    data = system_description(chapter5(model=model), fmu_dir, t_end, macro_step=macro,
+                              topdrive=topdrive)
     result = cosimulate(parse_system(data))
     assert result.ok, result.message
     return t_end / result.timing["total"], result.timing
@@ -57,6 +59,13 @@ def main() -> None:
             print(f"  per macro step (AST): doStep {inside / steps * 1e6:.1f} us, FMI get/set "
                   f"{fmi / steps * 1e6:.1f} us, master loop {loop / steps * 1e6:.1f} us")
             print("  " + format_timing(timing).replace("\n", "\n  "))
+        print("co-simulation with a stiff TopDrive ahead of the pipe (four FMUs), macro step "
+              "1 ms, against the three FMUs in the same call (goal >= 0.75):")
+        for model in ("BM", "AST"):
+            three, _ = cosim_ratio(fmus, model, 1e-3, 5.0)
+            four, _ = cosim_ratio(fmus, model, 1e-3, 5.0, topdrive={})
+            print(f"  {model}: simulated/wall = {four:.1f} against {three:.1f}: "
+                  f"ratio {four / three:.2f}")
 
 
 if __name__ == "__main__":
