@@ -10,6 +10,11 @@ Each step of length dt (the PDE step) runs, in the exchange order of the co-simu
 3. BHA (steps 4-7): Moreau midpoint step with the wear-flat prox (5.36-5.41), giving the
    velocities used by the next pipe and bit-rock steps (5.42 / 5.45-5.46).
 
+With a top drive (:mod:`drillcosim.fmus.rig`) the step starts with it, as in the
+co-simulation's order (:mod:`drillcosim.systems.rig`): one step of its speed controller
+loaded by the pipe's surface torque T_0 of the last step, whose rotor speed is the
+pipe's Omega_0 in step 1; without one the pipe has the prescribed Omega_0 (5.5b).
+
 Regimes the laws exclude are counted, not hidden: steps in bit bounce (d < 0 beyond
 round-off, :func:`drillcosim.fmus.bitrock.stepper.in_bounce`) and steps that end with the bit turning
 backwards (Omega_b < 0, which the thesis does not consider, Sec. 5.3.4.1) are reported in
@@ -18,7 +23,7 @@ validity of the rate-independent laws.
 
 The kernels are the components' own (:mod:`drillcosim.fmus.drillpipe.kernels`,
 :mod:`drillcosim.fmus.bitrock.transport`, :mod:`drillcosim.fmus.bitrock.stepper`, :mod:`drillcosim.fmus.bha_ast.kernels`),
-stepped on the arrays of the components' steppers, so this loop and the FMU
+and :mod:`drillcosim.fmus.rig.kernels`, stepped on the arrays of the components' steppers, so this loop and the FMU
 co-simulation execute the same operations; at macro step = dt they agree to round-off.
 """
 from __future__ import annotations
@@ -38,10 +43,13 @@ from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.fmus.drillpipe.kernels import pipe_step
 from drillcosim.fmus.drillpipe.stepper import PipeStepper
+from drillcosim.fmus.rig.kernels import topdrive_steps
+from drillcosim.fmus.rig.slave import TopDriveComponent
 from drillcosim.presets import SystemParams
 from drillcosim.cosim.interrupts import interruptible
 from drillcosim.cosim.records import RunResult
 from drillcosim.solvers.steady_state import SteadyState, steady_state
+from drillcosim.systems.chapter5 import rig_defaults
 
 # Recorded signals, named "component.variable" as the co-simulation records them.
 COLUMNS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.Phi_b",
@@ -49,6 +57,8 @@ COLUMNS = ("bha.V_b", "bha.Omega_b", "bha.V_L", "bha.Omega_L", "bha.U_b", "bha.P
            "bitrock.W_f_max", "bitrock.f_ratio", "bitrock.layer", "pipe.W_L", "pipe.T_L",
            "pipe.T_0", "pipe.V_0")
 _NCOL = len(COLUMNS)
+# Recorded with a top drive: its outputs (kernels.topdrive_steps' y), as the co-simulation names them.
+TOPDRIVE_COLUMNS = ("topdrive.Omega_0", "topdrive.T_m", "topdrive.saturated")
 
 CHUNK_STEPS = 1 << 16
 """Steps per call of the compiled loop (chosen: ~30 ms of wall time at dt = 1 ms, so a
@@ -65,24 +75,31 @@ _STATUS = {1: ("bha_ast", "wear-flat prox (5.40) not converged"),
 
 @dataclass
 class DistributedModel:
-    """The three component steppers of a chapter-5 system, at its initial state."""
+    """The component steppers of a chapter-5 system, at its initial state: the three of the
+    string and, optionally, the top drive with its speed set-point Omega_set [rad/s]."""
 
     system: SystemParams
     steady: SteadyState
     pipe: PipeStepper
     bitrock: BitRockStepper
     bha: BHAStepper
+    topdrive: TopDriveComponent | None = None
+    Omega_set: float = math.nan
 
     @property
     def dt(self) -> float:
         return self.pipe.grid.dt
 
 
-def initial_model(system: SystemParams, dV_b: float = 1e-4) -> DistributedModel:
+def initial_model(system: SystemParams, dV_b: float = 1e-4,
+                  topdrive: dict | None = None) -> DistributedModel:
     """Steady state of Appendix C.1 (C.1-C.12) plus an axial velocity perturbation dV_b.
 
     dV_b [m/s] is added to the BHA's velocities (V_b and V_L): chosen small (1e-4 m/s,
     ~1.4% of the nominal V_0) so that an unstable steady state leaves along its own modes.
+    ``topdrive``: None (prescribed Omega_0) or TopDrive values (and its input Omega_set)
+    over those of :func:`drillcosim.systems.chapter5.rig_defaults`, as the co-simulation's
+    ``system_description(..., topdrive=...)`` takes them.
     """
     if system.bitrock.doc_model != "transport":
         raise ParameterError(f"BitRockParams.doc_model = {system.bitrock.doc_model!r}: the "
@@ -94,7 +111,15 @@ def initial_model(system: SystemParams, dV_b: float = 1e-4) -> DistributedModel:
     state["V_b"] += dV_b
     state["V_L"] += dV_b
     bha = BHAStepper(system.bha, **state)
-    return DistributedModel(system, ss, pipe, bitrock, bha)
+    if topdrive is None:
+        return DistributedModel(system, ss, pipe, bitrock, bha)
+    values = {**rig_defaults(system, ss)[0], **topdrive}
+    Omega_set = values.pop("Omega_set")
+    td = TopDriveComponent(values)
+    if td.substeps.internal != pipe.grid.dt:
+        raise ParameterError(f"TopDrive dt = {td.substeps.internal!r}: the monolithic loop "
+                             f"steps it with the pipe's dt = {pipe.grid.dt!r}")
+    return DistributedModel(system, ss, pipe, bitrock, bha, td, Omega_set)
 
 
 @njit(cache=True)
@@ -127,10 +152,14 @@ def _run(n_steps, every, k0, dt, H_0, Omega_0,
          alpha_a, beta_a, alpha_t, beta_t, C_a, C_t, k_a, k_t, Z_a, Z_t, last,
          upsilon, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
          ast, M, I, D_phi, W_g, Minv, alpha, K_b, D_b, D_phi_a, D_phi_b, W_ag, W_bg, tol,
-         max_iter, q, u, lam, out):
+         max_iter, q, u, lam, out, td_s, td_u, td_c, td_y, td_out):
     """The loop of the module doc over steps k0 .. k0 + n_steps - 1 (a chunk of the run; row
     0 is recorded when k0 = 0); ``last`` holds the pipe's (W_L, T_L, T_0, V_0) between
-    chunks.  Returns (status, steps done in the run, bounce steps, backward steps)."""
+    chunks.  The top drive's state, inputs (T_0, Omega_set), constants and outputs are
+    the arrays of kernels.topdrive_steps, recorded in td_out; empty td_c: no top drive,
+    Omega_0 the prescribed speed.  Returns (status, steps done in the run, bounce steps,
+    backward steps)."""
+    topdrive = td_c.shape[0] > 0
     i_b = 1 if ast else 0
     n_theta = upsilon.shape[0] - 1
     W_L, T_L, T_0, V_0 = last[0], last[1], last[2], last[3]
@@ -141,9 +170,15 @@ def _run(n_steps, every, k0, dt, H_0, Omega_0,
             thx_tab)
         _record(out, 0, ast, alpha, q, u, lam, 0, d, W_c, T_c, W_f_max, f_ratio, layer,
                 W_L, T_L, T_0, V_0)
+        if topdrive:
+            td_out[0, :] = td_y
     bounce = 0
     backward = 0
     for k in range(k0, k0 + n_steps):
+        if topdrive:
+            td_u[0] = T_0
+            topdrive_steps(1, dt, td_s, td_u, td_c, td_y)
+            Omega_0 = td_y[0]
         V_L = u[0]
         Omega_L = ast_omega_L(alpha, u[0], u[1], u[2]) if ast else u[1]
         W_L, T_L, T_0, V_0 = pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
@@ -172,8 +207,21 @@ def _run(n_steps, every, k0, dt, H_0, Omega_0,
         if (k + 1) % every == 0:
             _record(out, (k + 1) // every, ast, alpha, q, u, lam, n_iter, d, W_c, T_c, W_f_max,
                     f_ratio, layer, W_L, T_L, T_0, V_0)
+            if topdrive:
+                td_out[(k + 1) // every, :] = td_y
     last[0], last[1], last[2], last[3] = W_L, T_L, T_0, V_0
     return 0, k0 + n_steps, bounce, backward
+
+
+def _topdrive_arrays(model: DistributedModel, rows: int):
+    """The top drive's arrays for :func:`_run`: state s and outputs y of its stepper (they
+    advance in place), inputs (T_0, Omega_set), constants and the record of y; empty ones
+    without a top drive."""
+    td = model.topdrive
+    if td is None:
+        empty = np.zeros(0)
+        return empty, empty, empty, empty, np.zeros((0, 3))
+    return td.s, np.array([np.nan, model.Omega_set]), td.c, td.y, np.full((rows, 3), np.nan)
 
 
 def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None) -> RunResult:
@@ -195,6 +243,7 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     ast = bha.ast
     Minv = bha.Minv if ast else np.zeros((3, 3))
     last = np.array([pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0])
+    td_s, td_u, td_c, td_y, td_out = _topdrive_arrays(model, out.shape[0])
     status, done, bounce, backward, stop = 0, 0, 0, 0, []
     t0 = _time.perf_counter()
     with interruptible(stop):
@@ -207,13 +256,16 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
                 c.xi, tab.u_tab, tab.thz_tab, tab.thx_tab,
                 ast, bp.M, bp.I, bp.D_phi, bp.M * bp.g, Minv, bp.alpha, bp.K_b, bp.D_b,
                 bp.D_phi_a, bp.D_phi_b, bp.M_a * bp.g, bp.M_b * bp.g, bp.prox_tol,
-                bp.prox_max_iter, bha.q, bha.u, bha.lam, out)
+                bp.prox_max_iter, bha.q, bha.u, bha.lam, out, td_s, td_u, td_c, td_y,
+                td_out)
             bounce += chunk_bounce
             backward += chunk_backward
     wall = _time.perf_counter() - t0
     rows = done // every + 1
     time = np.arange(rows) * (every * dt)
     values = {name: out[:rows, j].copy() for j, name in enumerate(COLUMNS)}
+    if model.topdrive is not None:
+        values.update({name: td_out[:rows, j].copy() for j, name in enumerate(TOPDRIVE_COLUMNS)})
     meta = dict(solver="monolithic", model=bp.model, dt=dt, dt_out=every * dt, t_end=t_end,
                 N_a=g.N_a, N_t=g.N_t, C_a=g.C_a, C_t=g.C_t, n_theta=sysp.bitrock.n_theta,
                 bounce_steps=int(bounce), backward_steps=int(backward), steps=int(done))
