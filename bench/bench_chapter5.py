@@ -1,7 +1,8 @@
 """Speed of the chapter-5 solvers, ratios from one run (the machine is shared and noisy).
 
 Prints the simulated-time / wall-time ratio of
-- the monolithic solver at L = 1000 m on the default grid (dt = 1 ms; goal >= 1500),
+- the monolithic solver at L = 1000 m on the default grid (dt = 1 ms; goal >= 1500), and
+  with a SoftTorque top drive in its loop (goal >= 1000),
 - the co-simulation of the three FMUs by the project's master at macro step = PDE step
   (goal >= 30) and at 10 x the PDE step, and with a TopDrive in the loop (four FMUs)
   against the three FMUs in the same call (goal: >= 0.75 of their speed),
@@ -23,10 +24,10 @@ from drillcosim.presets import chapter5
 from drillcosim.cosim.system import parse_system
 
 
-def monolithic_ratio(model: str, t_end: float = 100.0) -> float:
+def monolithic_ratio(model: str, t_end: float = 100.0, topdrive=None) -> float:
     system = chapter5(model=model)
-    simulate(initial_model(system), 0.01)                 # compile / load the cache
-    model_state = initial_model(system)
+    simulate(initial_model(system, topdrive=topdrive), 0.01)   # compile / load the cache
+    model_state = initial_model(system, topdrive=topdrive)
     t0 = time.perf_counter()
     simulate(model_state, t_end, 0.01)
     return t_end / (time.perf_counter() - t0)
@@ -44,6 +45,10 @@ def main() -> None:
     print("monolithic solver, L = 1000 m, dt = 1 ms (goal >= 1500):")
     for model in ("BM", "AST"):
         print(f"  {model}: simulated/wall = {monolithic_ratio(model):.0f}")
+    print("monolithic solver with a SoftTorque top drive (goal >= 1000):")
+    for model in ("BM", "AST"):
+        ratio = monolithic_ratio(model, topdrive={"controller": "softtorque"})
+        print(f"  {model}: simulated/wall = {ratio:.0f}")
     with tempfile.TemporaryDirectory() as tmp:
         fmus = Path(tmp)
         build_all(fmus)
