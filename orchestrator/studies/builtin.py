@@ -80,12 +80,27 @@ BUILTIN = {
                   zip=[{"tag.design": ["BM", "standard", "tuned"], "model": ["BM", "AST", "AST"],
                         "bha.K_b": [1522.5 * kN, 1522.5 * kN, 1979.2 * kN],
                         "bha.beta_deg": [45.0, 45.0, 30.0]}])),
+    "rig_control": dict(
+        name="rig_control", family="chapter5",
+        description="Rig speed control against the downhole tool: the prescribed speed "
+                    "(5.5b) and the stiff, SoftTorque and Z-Torque top drives, BM and AST, "
+                    "over an operating map H_0 x Omega_0, hard (120 MPa) and soft (60 MPa) "
+                    "rock, L = 1000 m.",
+        # the corners and centre of the ch5_operating map (chosen: the torsional response
+        # changes over it, and 3 x 3 keeps the 4 x 2 x 2 factors affordable)
+        fixed={"L": 1000.0},
+        grid=dict(product={"topdrive": ["prescribed", "stiff", "softtorque", "ztorque"],
+                           "model": ["BM", "AST"], "rock": [120 * MPa, 60 * MPa],
+                           "H_0": [h * kN for h in (16.9, 56.6, 96.2)],
+                           "rpm": [30.0, 60.0, 120.0]}),
+        series=dict(every=0.005, where=[{"H_0": 56.6 * kN, "rpm": 60.0, "rock": 120 * MPa}])),
 }
 
 FIGURES = {
     "ch2_operating": "Figs. 2.8-2.10", "ch2_tool_design": "Figs. 2.12-2.13",
     "ch4_layers": "Figs. 4.9, 4.12-4.15, B.1", "ch5_operating": "Figs. 5.10-5.12, 5.14",
     "ch5_tuning": "Figs. 5.17-5.18", "ch5_robustness": "Figs. 5.19-5.26",
+    "rig_control": "beyond the thesis: rig speed control",
 }
 
 

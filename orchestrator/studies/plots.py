@@ -34,9 +34,12 @@ def _y(df: pd.DataFrame, kpi: str) -> np.ndarray:
 
 
 def _line(ax, df, x, kpi, label, color, ls="-", marker="o", xscale=1.0):
-    """A KPI curve; invalid runs hollow (and the line broken there)."""
+    """A KPI curve; invalid runs hollow (and the line broken there).  A text axis (the top
+    drive's controller) is drawn as categories."""
     df = df.sort_values(x)
-    xs, ys, ok = df[x].to_numpy(float) * xscale, _y(df, kpi), df["valid"].to_numpy(bool)
+    col = df[x]
+    xs = col.to_numpy(float) * xscale if pd.api.types.is_numeric_dtype(col) else col.to_numpy(str)
+    ys, ok = _y(df, kpi), df["valid"].to_numpy(bool)
     ax.plot(xs, np.where(ok, ys, np.nan), ls=ls, color=color, marker=marker, ms=4, label=label)
     if (~ok).any():
         ax.plot(xs[~ok], ys[~ok], ls="none", marker=marker, ms=6, mfc="none", color=color,
@@ -295,6 +298,36 @@ def _ch5_robustness(df, out):
     return paths
 
 
+RIG_KPIS = ("torsional_stick", "omega_b_peak", "t0_fluctuation", "rop", "efficiency")
+RIG_LABELS = {"torsional_stick": "share of time stuck [-]",
+              "omega_b_peak": r"max $\Omega_b/\Omega_0$ [-]",
+              "t0_fluctuation": r"$T_0$ peak-to-peak/mean [-]"}
+
+
+def _rig_control(df, out):
+    """Rig speed control against the tool: each KPI per controller, BM and AST, in hard and
+    soft rock, as the mean over the operating map of the valid runs (the share of valid
+    runs in the legend)."""
+    controllers = [c for c in ("prescribed", "stiff", "softtorque", "ztorque")
+                   if c in set(df["topdrive"])]
+    paths = []
+    for rock, g in df.groupby("rock"):
+        fig, ax = plt.subplots(1, len(RIG_KPIS), figsize=(3.2 * len(RIG_KPIS), 3.4))
+        for a, kpi in zip(ax, RIG_KPIS):
+            for model, c in (("BM", "tab:red"), ("AST", "tab:blue")):
+                d = g[(g["model"] == model) & g["valid"]].groupby("topdrive")[kpi].mean()
+                share = g[g["model"] == model]["valid"].mean()
+                a.plot(controllers, d.reindex(controllers).to_numpy(float) * SCALE.get(kpi, 1.0),
+                       "o-", color=c, label=f"{model} ({share:.0%} valid)")
+            a.set_ylabel(RIG_LABELS.get(kpi, LABELS.get(kpi, kpi)), fontsize=8)
+            a.tick_params(axis="x", labelsize=7, rotation=30)
+            a.grid(alpha=0.3)
+        ax[0].legend(fontsize=7)
+        paths.append(_save(fig, out, f"rig_control_{int(rock / MPa)}MPa",
+                           f"Rig control, eps = sigma = {rock / MPa:g} MPa: mean over H_0 x Omega_0"))
+    return paths
+
+
 def _generic(df, spec, out):
     paths = []
     axes = list(spec.axes)
@@ -318,7 +351,8 @@ def _generic(df, spec, out):
 
 PLOTTERS = {"ch2_operating": _ch2_operating, "ch2_tool_design": _ch2_tool_design,
             "ch4_layers": _ch4_layers, "ch5_operating": _ch5_operating,
-            "ch5_tuning": _ch5_tuning, "ch5_robustness": _ch5_robustness}
+            "ch5_tuning": _ch5_tuning, "ch5_robustness": _ch5_robustness,
+            "rig_control": _rig_control}
 
 
 def plot_store(store_path, out_dir=None) -> list[Path]:

@@ -225,9 +225,36 @@ def _ch5_robustness(df):
     return rows
 
 
+def _rig_control(df):
+    """Does the AST with a soft top drive (SoftTorque, Z-Torque) beat either alone: the AST
+    on a stiff rig, and BM with the same top drive?  Compared at equal rock and operating
+    point, over the points where the three runs are valid."""
+    keys = ["rock", "H_0", "rpm"]
+    case = lambda model, td: df[(df["model"] == model) & (df["topdrive"] == td)].set_index(keys)
+    rows = []
+    tool = case("AST", "stiff")
+    for soft in ("softtorque", "ztorque"):
+        both, rig = case("AST", soft), case("BM", soft)
+        valid = (both["valid"] & tool["valid"].reindex(both.index)
+                 & rig["valid"].reindex(both.index)).fillna(False).astype(bool)
+        idx = valid[valid].index
+        for kpi, sign in (("t0_fluctuation", -1), ("omega_b_peak", -1),
+                          ("torsional_stick", -1), ("efficiency", 1)):
+            b, t, r = both.loc[idx, kpi], tool.loc[idx, kpi], rig.loc[idx, kpi]
+            share = _share(((sign * (b - t) > 0) & (sign * (b - r) > 0)).to_numpy())
+            rows.append((f"AST + {soft} beats AST + stiff and BM + {soft}: {kpi} "
+                         f"({'lower' if sign < 0 else 'higher'})", "beyond the thesis",
+                         f"means {b.mean():.3g} against {t.mean():.3g} and {r.mean():.3g}; "
+                         f"better than both at {share:.0%} of {len(idx)} valid points"
+                         if len(idx) else "no valid point",
+                         _verdict(share >= 0.75 if len(idx) else None)))
+    return rows
+
+
 CLAIMS = {"ch2_operating": _ch2_operating, "ch2_tool_design": _ch2_tool_design,
           "ch4_layers": _ch4_layers, "ch5_operating": _ch5_operating,
-          "ch5_tuning": _ch5_tuning, "ch5_robustness": _ch5_robustness}
+          "ch5_tuning": _ch5_tuning, "ch5_robustness": _ch5_robustness,
+          "rig_control": _rig_control}
 
 
 def study_section(store_path, report_dir: Path) -> str:

@@ -74,11 +74,18 @@ def _chapter4(task: RunTask):
     return row, kpis, r.record, "t"
 
 
+def _topdrive(settings: dict) -> dict | None:
+    """The TopDrive values of a run's ``topdrive`` setting: None for the prescribed speed."""
+    controller = settings.get("topdrive", "prescribed")
+    return None if controller == "prescribed" else {"controller": controller}
+
+
 def _chapter5_result(task: RunTask):
     s = task.settings
+    topdrive = _topdrive(s)
     if task.solver == "monolithic":
         from drillcosim.solvers.chapter5 import initial_model, simulate
-        return simulate(initial_model(task.system), s["t_end"], s["dt_out"])
+        return simulate(initial_model(task.system, topdrive=topdrive), s["t_end"], s["dt_out"])
     from drillcosim.systems.chapter5 import OUTPUTS, system_description
     from drillcosim.cosim.master import simulate
     from drillcosim.cosim.system import parse_system
@@ -86,7 +93,7 @@ def _chapter5_result(task: RunTask):
     if task.fmu_dir is None:
         raise ParameterError("solver = 'cosim' needs the FMU folder (run_study builds it)")
     desc = system_description(task.system, task.fmu_dir, s["t_end"],
-                              outputs=OUTPUTS + ("bitrock.bounce_steps",))
+                              outputs=OUTPUTS + ("bitrock.bounce_steps",), topdrive=topdrive)
     r = simulate(parse_system(desc))
     # the counts the monolithic solver reports: steps in bit bounce (the bit-rock FMU's
     # counter) and steps ending with the bit turning backwards (recorded every macro step)
@@ -98,6 +105,7 @@ def _chapter5_result(task: RunTask):
 
 def _chapter5(task: RunTask):
     from drillcosim.analysis.operating_point import run_kpis, stick_fraction
+    from drillcosim.analysis.torsional import torsional_kpis
 
     r = _chapter5_result(task)
     bounce = int(r.metadata.get("bounce_steps", 0))
@@ -107,7 +115,9 @@ def _chapter5(task: RunTask):
     kpis = _nan_kpis("chapter5")
     if r.ok:
         k = run_kpis(r, task.system.bitrock.bit.a, task.settings["t_start"])
-        kpis.update(k.as_dict(), stick_fraction=stick_fraction(r, task.settings["t_start"]))
+        t_start = task.settings["t_start"]
+        kpis.update(k.as_dict(), stick_fraction=stick_fraction(r, t_start),
+                    **torsional_kpis(r, task.system.rig.Omega_0, t_start))
     if (bounce or backward) and r.ok:
         row["message"] = (f"bit bounce in {bounce} steps (d < 0), backward rotation in "
                           f"{backward} steps (Omega_b < 0): outside the laws' validity")

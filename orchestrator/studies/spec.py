@@ -69,12 +69,19 @@ RUN_DEFAULTS = {
     "chapter5": dict(t_end=80.0, t_start=40.0, dt_out=1e-3),
 }
 
+# Run settings a family accepts without a default (absent: the behaviour of the thesis),
+# kept out of the settings, and so out of the run keys of the studies that do not set them.
+# topdrive: the rig's speed control of chapter 5, "prescribed" Omega_0 (5.5b) or a
+# TopDrive controller in the loop (drillcosim.fmus.rig.params.CONTROLLERS).
+TOPDRIVES = ("prescribed", "stiff", "softtorque", "ztorque")
+RUN_OPTIONAL = {"chapter2": (), "chapter4": (), "chapter5": ("topdrive",)}
+
 KPI_NAMES = {
     "chapter2": ("rop", "efficiency", "efficiency_wf", "T_c", "T_f", "T_T", "n_cycles"),
     "chapter4": ("rop", "efficiency", "E", "S", "Tf_ratio", "P_f", "Wc_ratio", "Wf_ratio",
                  "n_layers", "rop_soft", "rop_hard", "efficiency_soft", "efficiency_hard"),
     "chapter5": ("rop", "doc", "efficiency", "contact_ratio", "toi_ratio", "mse", "omega_b",
-                 "stick_fraction"),
+                 "stick_fraction", "torsional_stick", "omega_b_peak", "t0_fluctuation"),
 }
 
 _SECTIONS = ("pipe", "bha", "bitrock.bit", "bitrock", "rig", "stabilizer", "rock")
@@ -232,7 +239,7 @@ def build_point(family: str, values: dict, run: dict) -> tuple[SystemParams, dic
             continue
         if name in kw_names:
             kw[name] = value
-        elif name in RUN_DEFAULTS[family]:
+        elif name in RUN_DEFAULTS[family] or name in RUN_OPTIONAL[family]:
             settings[name] = value
         elif _is_field(name):
             fields[name] = value
@@ -254,10 +261,11 @@ def build_point(family: str, values: dict, run: dict) -> tuple[SystemParams, dic
 
 
 def _check_settings(family: str, s: dict) -> None:
-    unknown = set(s) - set(RUN_DEFAULTS[family])
+    allowed = set(RUN_DEFAULTS[family]) | set(RUN_OPTIONAL[family])
+    unknown = set(s) - allowed
     if unknown:
         raise ParameterError(f"run.{sorted(unknown)[0]}: unknown run setting for {family!r}; "
-                             f"allowed: {sorted(RUN_DEFAULTS[family])}")
+                             f"allowed: {sorted(allowed)}")
     check_range("run.t_end", s["t_end"], 0.0, lo_open=True)
     if "t_start" in s:
         check_range("run.t_start", s["t_start"], 0.0, s["t_end"], hi_open=True)
@@ -266,6 +274,8 @@ def _check_settings(family: str, s: dict) -> None:
     for name in ("dt", "dt_out"):
         if name in s:
             check_range(f"run.{name}", s[name], 0.0, s["t_end"], lo_open=True)
+    if "topdrive" in s:
+        check_choice("run.topdrive", s["topdrive"], TOPDRIVES)
     if "backward" in s:
         check_choice("run.backward", s["backward"], ("stop", "no_cut"))
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from dask.distributed import Client, LocalCluster
 
+from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.studies.builtin import builtin_data
 from drillcosim.studies.plots import plot_store
 from drillcosim.studies.report import write_report
@@ -126,3 +127,30 @@ def test_chapter5_tuned_design_beats_the_standard_one(client, tmp_path):
                     "rock": 120 * MPa})
     assert df["valid"].all()
     assert df.loc[(1979.2 * kN, 30.0), "efficiency"] > df.loc[(1522.5 * kN, 45.0), "efficiency"]
+
+
+def test_rig_control_z_torque_calms_the_surface_torque(client, tmp_path):
+    """Rig control (BM, 56.6 kN, 60 rpm, 120 MPa): the Z-Torque top, which absorbs the
+    torsional waves arriving at the surface (Z_td -> Z), lowers the surface-torque
+    fluctuation below the stiff rig's, which reflects them; the torsional KPIs are shares
+    and ratios in their ranges; plots and report of the reduced store are written."""
+    df = run(client, tmp_path, "rig_control",
+             {"product": {"topdrive": ["prescribed", "stiff", "ztorque"]}},
+             fixed={"model": "BM", "H_0": 56.6 * kN, "rpm": 60.0, "rock": 120 * MPa,
+                    "L": 1000.0},
+             run_settings={"t_end": 30.0, "t_start": 15.0})
+    assert df["valid"].all()
+    assert df["torsional_stick"].between(0.0, 1.0).all()
+    assert (df["omega_b_peak"] > 0.0).all() and (df["t0_fluctuation"] >= 0.0).all()
+    assert df.loc["ztorque", "t0_fluctuation"] < df.loc["stiff", "t0_fluctuation"]
+    figs = plot_store(tmp_path)
+    assert figs and all(f.stat().st_size > 0 for f in figs)
+    report = write_report([tmp_path], tmp_path / "report.md").read_text()
+    assert "rig_control_reduced" in report
+
+
+def test_rig_control_setting_is_checked():
+    data = builtin_data("rig_control")
+    data["grid"]["product"]["topdrive"] = ["stiff", "soft"]
+    with pytest.raises(ParameterError, match="topdrive"):
+        parse_spec(data)
