@@ -55,7 +55,6 @@ _COMPONENT_KEYS = {"fmu", "parameters"}
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _CONNECTABLE = ("Real", "Integer", "Boolean")
 _PY_TYPES = {"Real": (float, int), "Integer": (int,), "Boolean": (bool,), "String": (str,)}
-_CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 _FIELD = re.compile(r"^(\w+)\.([\w.]+) = ")
 
 DEFAULT_LIMITS = {
@@ -358,10 +357,8 @@ def _check_with_component(where: str, comp: Component) -> None:
     if cls is None:
         return
     types = {v.name: v.fmi_type for v in cls.variables if v.causality == "parameter"}
-    params = {v.name: v.start for v in cls.variables if v.causality == "parameter"}
-    params.update({k: _CASTS[types[k]](v) for k, v in comp.parameters.items() if k in types})
     try:
-        cls(instance_name=comp.name).make_stepper(params)
+        cls(instance_name=comp.name).make_stepper(cls.parameter_values(comp.parameters))
     except Exception as exc:
         text = f"{exc}" if isinstance(exc, ParameterError) else f"{type(exc).__name__}: {exc}"
         raise SystemFileError(f"{where}: components.{comp.name}.parameters"
