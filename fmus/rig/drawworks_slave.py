@@ -12,19 +12,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
-from ..common.state import StateFields
-from ..common.substeps import Substeps, warm_up
+from .adapter import KernelComponent
 from .kernels import drawworks_steps
 from .params import _H_0, DrawworksParams
 
 _W_SET = DrawworksParams().W_string - _H_0   # the static weight on bit of Sec. 5.4
 
 
-class DrawworksComponent:
+class DrawworksComponent(KernelComponent):
     """Stepper adapter: the PI's integral and the constants."""
 
     inputs = ("V_0", "W_set", "V_set")
     outputs = ("H_0", "saturated")
+    kernel = staticmethod(drawworks_steps)
 
     def __init__(self, params: dict):
         p = build_params(DrawworksParams, params)
@@ -32,17 +32,8 @@ class DrawworksComponent:
                            p.H_max, p.H_init])
         self.s = np.zeros(1)
         self.y = np.array([min(max(p.H_init, p.H_min), p.H_max), 0.0])
-        self.state_fields = StateFields(arrays={"s": self.s}, facts={"mode": p.mode})
-        self.substeps = Substeps("rig (drawworks)", p.dt)
-        self.min_step = self.substeps.min_step
-        warm_up(self, p.dt, np.array([0.0, p.W_string - p.H_init, 0.0]))
-
-    def step(self, t, h, u):
-        m, length, message = self.substeps.split(t, h)
-        if not m:
-            return False, message
-        drawworks_steps(m, length, self.s, u, self.c, self.y)
-        return True, ""
+        self._start("rig (drawworks)", p.dt, {"mode": p.mode},
+                    np.array([0.0, p.W_string - p.H_init, 0.0]))
 
 
 class Drawworks(SteppedSlave):

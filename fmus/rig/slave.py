@@ -16,17 +16,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
-from ..common.state import StateFields
-from ..common.substeps import Substeps, warm_up
+from .adapter import KernelComponent
 from .kernels import topdrive_steps
 from .params import TopDriveParams
 
 
-class TopDriveComponent:
+class TopDriveComponent(KernelComponent):
     """Stepper adapter: the controller's state (W, I, Tf) and its constants."""
 
     inputs = ("T_0", "Omega_set")
     outputs = ("Omega_0", "T_m", "saturated")
+    kernel = staticmethod(topdrive_steps)
 
     def __init__(self, params: dict):
         p = build_params(TopDriveParams, params)
@@ -36,18 +36,8 @@ class TopDriveComponent:
         I_0 = p.T0_init / ki if ki > 0.0 else 0.0
         self.s = np.array([p.Omega_init, I_0, p.T0_init])
         self.y = np.array([p.Omega_init, ki * I_0, 0.0])
-        self.state_fields = StateFields(arrays={"s": self.s},
-                                        facts={"controller": p.controller})
-        self.substeps = Substeps("rig (top drive)", p.dt)
-        self.min_step = self.substeps.min_step
-        warm_up(self, p.dt, np.array([p.T0_init, p.Omega_init]))
-
-    def step(self, t, h, u):
-        m, length, message = self.substeps.split(t, h)
-        if not m:
-            return False, message
-        topdrive_steps(m, length, self.s, u, self.c, self.y)
-        return True, ""
+        self._start("rig (top drive)", p.dt, {"controller": p.controller},
+                    np.array([p.T0_init, p.Omega_init]))
 
 
 class TopDrive(SteppedSlave):

@@ -1,8 +1,8 @@
 """A rig controller that is not a Python FMU: TopDriveC.fmu (topdrive.c), in the loop with
 the project's Python FMUs under the project's master.
 
-- Alone through fmpy it gives, bit for bit, what :func:`reference` (the discrete equations
-  written again in Python) gives, for each controller, with and without saturation and for
+- Alone through fmpy it gives, bit for bit, what :func:`reference` (the project's Python
+  top drive, fmus/rig, an independent implementation of the same equations) gives, for each controller, with and without saturation and for
   whole and fractional communication steps: both evaluate the same IEEE-754 double
   operations (+, -, *, /, fabs, copysign; each rounded once, correctly) in the same
   order, and the C code is compiled without -ffast-math and without FMA contraction, so
@@ -11,13 +11,11 @@ the project's Python FMUs under the project's master.
 - In a chapter-5 drill string (DrillPipe, BitRock, BhaAst) it drives the pipe's surface
   speed: as the gains grow, its speed follows the set-point and the run approaches the
   run with the speed prescribed.
-- With the project's Python TopDrive (fmus/rig/) the same run gives the same records;
-  skipped until that component exists.
+- With the project's Python TopDrive (fmus/rig/) the same run gives the same records.
 """
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -51,33 +49,15 @@ def unzipped(topdrive_fmu):
 
 def reference(params: dict, T_0, Omega_set, h: float):
     """(Omega_0, T_m, saturated) after each communication step h, the inputs of step n
-    being T_0[n], Omega_set[n]: the discrete equations of topdrive.c, written again."""
-    p = {**DEFAULTS, **params}
-    J, kp, ki, T_max, Z, tau_f, dt = (p[k] for k in ("J_td", "kp", "ki", "T_max", "Z", "tau_f", "dt"))
-    W, Tf = p["Omega_init"], p["T0_init"]
-    I = p["T0_init"] / ki if ki > 0 else 0.0
-    m = round(h / dt)                      # the split of fmus/common/substeps.py
-    sub = dt
-    if not (m >= 1 and abs(m * dt - h) <= 1e-9 * h):
-        m = math.ceil(h / dt)
-        sub = h / m
+    being T_0[n], Omega_set[n]: the project's own top drive (fmus/rig: its kernel, written
+    independently of topdrive.c, and the sub-steps of fmus/common/substeps.py)."""
+    from drillcosim.fmus.rig.slave import TopDriveComponent
+    component = TopDriveComponent({**DEFAULTS, **params})
     out = []
-    for T0, Ws in zip(T_0.tolist(), Omega_set.tolist()):
-        saturated = 0
-        for _ in range(m):
-            Wc = Ws - (T0 - Tf) / Z if p["controller"] == "ztorque" else Ws
-            den = J + sub * kp + sub * sub * ki
-            W_new = (J * W + sub * (kp * Wc + ki * I + sub * ki * Wc - T0)) / den
-            I_new = I + sub * (Wc - W_new)
-            Tm = kp * (Wc - W_new) + ki * I_new
-            if abs(Tm) > T_max:
-                Tm = math.copysign(T_max, Tm)
-                W_new = W + sub * (Tm - T0) / J
-                I_new = I
-                saturated = 1
-            Tf = Tf + (sub / tau_f) * (T0 - Tf)
-            W, I = W_new, I_new
-        out.append((W, Tm, saturated))
+    for n, (T0, Ws) in enumerate(zip(T_0.tolist(), Omega_set.tolist())):
+        ok, message = component.step(n * h, h, np.array([T0, Ws]))
+        assert ok, message
+        out.append((component.y[0], component.y[1], int(component.y[2])))
     return np.array(out)
 
 
@@ -306,13 +286,8 @@ def test_stiff_topdrive_in_the_loop_approaches_the_prescribed_speed(topdrive_fmu
 # --- against the project's Python TopDrive ---------------------------------------------
 
 def python_topdrive_script() -> Path:
-    rig = pytest.importorskip("drillcosim.fmus.rig", reason="no Python TopDrive yet: "
-                              "drillcosim.fmus.rig cannot be imported")
-    scripts = [p for p in sorted(Path(rig.__file__).parent.glob("*.py"))
-               if re.search(r"^class TopDrive\b", p.read_text(), re.M)]
-    if not scripts:
-        pytest.skip("no script in fmus/rig/ defines the class TopDrive")
-    return scripts[0]
+    from drillcosim.cosim.build import FMUS_PACKAGE
+    return FMUS_PACKAGE / "rig" / "slave.py"
 
 
 ROUND_OFF = 1e-12
