@@ -57,65 +57,76 @@ import numpy as np
 
 from .survey import parse_survey, sample
 
-# Rows of the axial record dev_a (one column per axial node).
-A_GCOS, A_KH, A_KR, A_WSIN, A_J, A_TH, A_DV = range(7)
-# Rows of the torsional record dev_t (one column per torsional node).
-T_KH, T_KR, T_WSIN, T_J, T_TH = range(5)
+# Rows of the axial record dev_a (one column per axial node); A_VT is work space.
+A_GCOS, A_KH, A_KR, A_WSIN, A_J, A_TH, A_VT = range(7)
+# Rows of the torsional record dev_t (one column per torsional node); T_VA, T_W work space.
+T_KH, T_KR, T_WSIN, T_J, T_TH, T_VA, T_W = range(7)
 
-NEWTON_MAX = 30
-"""Most Newton steps of :func:`disc_prox` (chosen: from its starting point the iteration
-takes 2-4 steps for mass ratios in [0.5, 2]; 30 is a safety cap, the last iterate is then
-used)."""
-NEWTON_TOL = 1e-9
-"""Relative size of the last Newton step of :func:`disc_prox` (chosen: Newton converges
-quadratically, so after a step of relative size 1e-9 the error is ~1e-18, below round-off)."""
+NEWTON_STEPS = 4
+"""Newton steps of :func:`disc_factors`, a fixed number (no test, no early exit, so the
+node loop vectorizes).  From the bound of :func:`disc_factors`, after k steps the speed
+is off by at most q^(2^k - 1) e_0 with q <= (mu - 1)^3 / 18, e_0 <= (mu - 1) |p|, mu =
+max(rho, 1 / rho): for the mass ratios rho in [0.5, 2] (a tube has
+(1 + (r_pi / r_po)^2) / 2 in [0.5, 1)), 4 steps leave at most 18^-15 |p| = 1.5e-19 |p|,
+a thousandth of the round-off of |p|; 3 steps could leave 1.6e-9 |p|
+(tests/drillpipe/test_deviated.py checks the bound at 1, 2, 3 steps and the 4-step
+result against the converged iteration)."""
 
 
-@numba.njit(cache=True)
-def disc_prox(v_a, v_t, G, rho):
-    """Backward-Euler step of the 2-D Coulomb disc for the contact velocity (v_a, v_t),
-    in units of the axial mass: masses (1, rho), impulse bound G = dt mu_s N / m_a [m/s].
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def disc_factors(v_a, v_t, G, rho):
+    """Factors (k_a, k_t) of the backward-Euler step of the 2-D Coulomb disc: the new
+    contact velocity is (k_a v_a, k_t v_t) (module doc).  Units of the axial mass: masses
+    (1, rho), impulse bound G = dt mu_s N / m_a [m/s]; |p| = |(v_a, rho v_t)|.
 
-    Returns the new (v_a, v_t) (module doc).  Stick: sqrt(v_a^2 + (rho v_t)^2) <= G.  Slip:
-    the speed s solves f(s) = (v_a / (s + G))^2 + (rho v_t / (rho s + G))^2 - 1 = 0, f
-    convex and decreasing.  Newton starts at the solution for the momentum-weighted mean
-    mass m = (v_a^2 + rho b^2) / (v_a^2 + b^2), b = rho v_t, s_0 = (|p| - G) / m (exact for
-    equal masses); an iterate is kept above the lower bound (|p| - G) / max(1, rho), where
-    f >= 0, so the iteration cannot leave the branch s > 0.  One component zero: the 1-D
-    law, s = |p| - G over its mass, exactly.
+    G = 0: (1, 1), the velocity unchanged.  Stick, |p| <= G: (0, 0).  Slip: k_i = s / (s +
+    l_i), l_1 = G, l_2 = G / rho, with the speed s > 0 the root of psi(s) = 1,
+
+        psi(s) = (v_a^2 / (s + l_1)^2 + v_t^2 / (s + l_2)^2)^(-1/2),
+
+    the secular equation of the prox written, as for the trust-region step of More and
+    Sorensen ("Computing a trust region step", SIAM J. Sci. Stat. Comput. 4(3), 1983), in
+    the form that is nearly linear: psi is increasing and concave (psi'' = -3 psi Var(1/r)
+    <= 0, r_i = s + l_i, the variance under the weights (v_i / r_i)^2 psi^2), and exactly
+    linear for equal masses or one component zero.  Newton from the lower bound s_0 =
+    (|p| - G) / max(1, rho) (psi(s_0) <= 1) therefore increases monotonically to the root,
+    with e_{k+1} <= K e_k^2, K = sup |psi''| / (2 psi') over [s_0, s] <= (3/8) (l_1 -
+    l_2)^2 / (r_min^2 r_max), r_min >= |p| / max(1, rho) there; with g = G / |p| and mu =
+    max(rho, 1 / rho) that is K <= (3/8) g^2 (mu - 1)^2 max(1, rho) / |p|, and the start
+    is off by e_0 <= s_u - s_0 = (1 - g) (mu - 1) |p| / max(1, rho), s_u = (|p| - G) /
+    min(1, rho) the upper bound, so q = K e_0 <= (3/8) g^2 (1 - g) (mu - 1)^3 <= (mu - 1)^3
+    / 18 (at g = 2/3)
+    and e_k <= q^(2^k - 1) e_0 (:data:`NEWTON_STEPS`).  A step is s += n_2 (sqrt(n_2) -
+    r_1 r_2) / n_3, n_2 = v_a^2 r_2^2 + v_t^2 r_1^2, n_3 = v_a^2 r_2^3 + v_t^2 r_1^3: one
+    square root and one division.  The cases are selects, not branches; a NaN input gives
+    NaN factors (it is not taken for stick).
     """
-    if G == 0.0:
-        return v_a, v_t
     b = rho * v_t
     p = math.sqrt(v_a * v_a + b * b)
-    if p <= G:
-        return 0.0, 0.0
-    if v_t == 0.0:
-        return v_a * (p - G) / p, 0.0
-    if v_a == 0.0:
-        return 0.0, v_t * (p - G) / p
-    a2, b2 = v_a * v_a, b * b
-    lower = (p - G) / max(1.0, rho)
-    s = (p - G) * (a2 + b2) / (a2 + rho * b2)
-    for _ in range(NEWTON_MAX):
-        e1 = s + G
-        e2 = rho * s + G
-        inv = 1.0 / (e1 * e2)
-        q1 = v_a * e2 * inv   # v_a / e1
-        q2 = b * e1 * inv     # b / e2
-        f = q1 * q1 + q2 * q2 - 1.0
-        df = -2.0 * (q1 * q1 * e2 + rho * q2 * q2 * e1) * inv
-        step = f / df
-        s = max(s - step, lower)
-        if abs(step) <= NEWTON_TOL * s:
-            break
-    e1 = s + G
-    e2 = rho * s + G
-    inv = s / (e1 * e2)
-    return v_a * e2 * inv, v_t * rho * e1 * inv
+    l_2 = G * (1.0 / rho)
+    a_1, a_2 = v_a * v_a, v_t * v_t
+    s = (p - G) * (1.0 / max(1.0, rho))
+    for _ in range(NEWTON_STEPS):
+        r_1, r_2 = s + G, s + l_2
+        t_1, t_2 = a_1 * r_2 * r_2, a_2 * r_1 * r_1
+        n_2 = t_1 + t_2
+        s += n_2 * (math.sqrt(n_2) - r_1 * r_2) / (t_1 * r_2 + t_2 * r_1)
+    r_1, r_2 = s + G, s + l_2
+    k = s / (r_1 * r_2)
+    k_a = 1.0 if G == 0.0 else (0.0 if p <= G else k * r_2)
+    k_t = 1.0 if G == 0.0 else (0.0 if p <= G else k * r_1)
+    return k_a, k_t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
+def disc_prox(v_a, v_t, G, rho):
+    """Backward-Euler step of the 2-D Coulomb disc: the new contact velocity (v_a, v_t)
+    (:func:`disc_factors`; its minimization in the module doc)."""
+    k_a, k_t = disc_factors(v_a, v_t, G, rho)
+    return k_a * v_a, k_t * v_t
+
+
+@numba.njit(cache=True, inline="always")
 def normal_force(T, kh, kr, wsin):
     """Soft-string normal force per length sqrt((T kappa_h - w_b sin I)^2 + (T kappa_r)^2)
     [N/m] (module doc), T the tension [N]."""
@@ -125,29 +136,60 @@ def normal_force(T, kh, kr, wsin):
 
 
 @numba.njit(cache=True)
-def _axial_node(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, p):
-    """(V, contact velocity r Omega, wall force mu_s N [N/m]) at axial node p, with Omega
-    interpolated from the torsional nodes."""
-    j = int(dev_a[A_J, p])
-    th = dev_a[A_TH, p]
-    v_t = c[9] * 0.5 * ((1.0 - th) * (alpha_t[j] + beta_t[j])
-                        + th * (alpha_t[j + 1] + beta_t[j + 1]))
-    T = -0.5 * c[5] * (alpha_a[p] - beta_a[p])
-    F = normal_force(T, dev_a[A_KH, p], dev_a[A_KR, p], dev_a[A_WSIN, p])
-    return 0.5 * (alpha_a[p] + beta_a[p]), v_t, F
+def _gather_axial(alpha_t, beta_t, r, dev_a, n):
+    """Work row A_VT: the contact velocity r_po Omega at the axial nodes 0..n - 1, Omega
+    linearly interpolated from the torsional nodes (records' indices and weights)."""
+    j_row, th_row, out = dev_a[A_J], dev_a[A_TH], dev_a[A_VT]
+    for p in range(n):
+        j = int(j_row[p])
+        th = th_row[p]
+        out[p] = r * 0.5 * ((1.0 - th) * (alpha_t[j] + beta_t[j])
+                            + th * (alpha_t[j + 1] + beta_t[j + 1]))
 
 
 @numba.njit(cache=True)
-def _torsion_node(alpha_a, beta_a, alpha_t, beta_t, c, dev_t, q):
-    """(V, contact velocity r Omega, N [N/m]) at torsional node q, with V and W
-    interpolated from the axial nodes."""
-    j = int(dev_t[T_J, q])
-    th = dev_t[T_TH, q]
-    v_a = 0.5 * ((1.0 - th) * (alpha_a[j] + beta_a[j]) + th * (alpha_a[j + 1] + beta_a[j + 1]))
-    T = -0.5 * c[5] * ((1.0 - th) * (alpha_a[j] - beta_a[j])
-                       + th * (alpha_a[j + 1] - beta_a[j + 1]))
-    F = normal_force(T, dev_t[T_KH, q], dev_t[T_KR, q], dev_t[T_WSIN, q])
-    return v_a, c[9] * 0.5 * (alpha_t[q] + beta_t[q]), F
+def _gather_torsion(alpha_a, beta_a, Z_a, dev_t, n):
+    """Work rows T_VA, T_W: V and W at the torsional nodes 1..n - 1, linearly interpolated
+    from the axial nodes."""
+    j_row, th_row, v_out, w_out = dev_t[T_J], dev_t[T_TH], dev_t[T_VA], dev_t[T_W]
+    for q in range(1, n):
+        j = int(j_row[q])
+        th = th_row[q]
+        v_out[q] = 0.5 * ((1.0 - th) * (alpha_a[j] + beta_a[j])
+                          + th * (alpha_a[j + 1] + beta_a[j + 1]))
+        w_out[q] = 0.5 * Z_a * ((1.0 - th) * (alpha_a[j] - beta_a[j])
+                                + th * (alpha_a[j + 1] - beta_a[j + 1]))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _axial_source(alpha_a, beta_a, c, dev_a, n):
+    """The disc step of the axial nodes 0..n - 1 in place, their contact velocity's
+    tangential part from the work row A_VT (:func:`well_source`)."""
+    dt, dtm, rho, hz = c[2], c[2] * c[7], c[8], -0.5 * c[5]
+    gcos, kh, kr, wsin, v_t = dev_a[A_GCOS], dev_a[A_KH], dev_a[A_KR], dev_a[A_WSIN], dev_a[A_VT]
+    for p in range(n):
+        F = normal_force(hz * (alpha_a[p] - beta_a[p]), kh[p], kr[p], wsin[p])
+        v = 0.5 * (alpha_a[p] + beta_a[p])
+        trial = v + dt * gcos[p]
+        k_a, _ = disc_factors(trial, v_t[p], dtm * F, rho)
+        dv = trial * k_a - v
+        alpha_a[p] += dv
+        beta_a[p] += dv
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _torsion_source(alpha_t, beta_t, c, dev_t, n):
+    """The disc step of the torsional nodes 1..n - 1 in place, V and W from the work rows
+    T_VA, T_W (:func:`well_source`)."""
+    dtm, rho, r = c[2] * c[7], c[8], c[9]
+    kh, kr, wsin, v_a, W = dev_t[T_KH], dev_t[T_KR], dev_t[T_WSIN], dev_t[T_VA], dev_t[T_W]
+    for q in range(1, n):
+        F = normal_force(-W[q], kh[q], kr[q], wsin[q])
+        omega = 0.5 * (alpha_t[q] + beta_t[q])
+        _, k_t = disc_factors(v_a[q], r * omega, dtm * F, rho)
+        d_omega = omega * (k_t - 1.0)
+        alpha_t[q] += d_omega
+        beta_t[q] += d_omega
 
 
 @numba.njit(cache=True)
@@ -155,30 +197,20 @@ def well_source(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t):
     """The weight and wall-friction source of one step in place (module doc).
 
     c: kernels.CONSTANTS (dt = c[2], mu_s / m_a = c[7], m_t / m_a = c[8], r_po = c[9]).
-    Each node's increment dv comes from the disc prox (:func:`disc_prox`) of its trial
+    Each node's increment comes from the disc step (:func:`disc_factors`) of its trial
     velocity and goes on alpha and beta, on the nodes whose velocity the step leaves free
-    (axial 0..N_a - 1, torsional 1..N_t - 1).  First the axial increments into
-    dev_a[A_DV] (torsional state untouched), then the torsional nodes in place (axial
-    state untouched), then the axial increments are added: every node sees the level
-    before the source.
+    (axial 0..N_a - 1, torsional 1..N_t - 1).  Four passes, so that the two heavy ones
+    run over contiguous rows and vectorize: first the interpolations of each family's
+    values at the other's nodes into the records' work rows (indexed loads, the level
+    before the source), then the disc steps of the axial and of the torsional nodes in
+    place; every node sees the level before the source.
     """
-    dt, mu_m, rho, r = c[2], c[7], c[8], c[9]
     N_a = alpha_a.shape[0] - 1
     N_t = alpha_t.shape[0] - 1
-    for p in range(N_a):
-        v, v_t, F = _axial_node(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, p)
-        v_new, _ = disc_prox(v + dt * dev_a[A_GCOS, p], v_t, dt * mu_m * F, rho)
-        dev_a[A_DV, p] = v_new - v
-    for q in range(1, N_t):
-        v_a, w, F = _torsion_node(alpha_a, beta_a, alpha_t, beta_t, c, dev_t, q)
-        _, w_new = disc_prox(v_a, w, dt * mu_m * F, rho)
-        dw = (w_new - w) / r
-        alpha_t[q] += dw
-        beta_t[q] += dw
-    for p in range(N_a):
-        dv = dev_a[A_DV, p]
-        alpha_a[p] += dv
-        beta_a[p] += dv
+    _gather_axial(alpha_t, beta_t, c[9], dev_a, N_a)
+    _gather_torsion(alpha_a, beta_a, c[5], dev_t, N_t)
+    _axial_source(alpha_a, beta_a, c, dev_a, N_a)
+    _torsion_source(alpha_t, beta_t, c, dev_t, N_t)
 
 
 def _interpolation(x: np.ndarray, nodes_dx: float, n_cells: int):
@@ -195,9 +227,9 @@ def deviation_records(params, grid) -> tuple[np.ndarray, np.ndarray]:
     pipe of (5.2b), no gravity, no wall).
 
     dev_a rows: B_F g cos I (the weight's acceleration), kappa_h, kappa_r, w_b sin I, the
-    torsional interpolation index and weight, the increment work row; dev_t rows: kappa_h,
-    kappa_r, w_b sin I, the axial interpolation index and weight (DrillPipeParams has
-    checked that the survey reaches L).
+    torsional interpolation index and weight, a work row (:func:`well_source`); dev_t
+    rows: kappa_h, kappa_r, w_b sin I, the axial interpolation index and weight, two work
+    rows (DrillPipeParams has checked that the survey reaches L).
     """
     sv = parse_survey(params.survey, "DrillPipeParams.survey")
     if sv is None:
@@ -209,7 +241,7 @@ def deviation_records(params, grid) -> tuple[np.ndarray, np.ndarray]:
     dev_a[A_KH], dev_a[A_KR] = path_a.kappa_h, path_a.kappa_r
     dev_a[A_WSIN] = w_b * np.sin(path_a.inc)
     dev_a[A_J], dev_a[A_TH] = _interpolation(grid.x_a, grid.dx_t, grid.N_t)
-    dev_t = np.zeros((5, grid.N_t + 1))
+    dev_t = np.zeros((7, grid.N_t + 1))
     dev_t[T_KH], dev_t[T_KR] = path_t.kappa_h, path_t.kappa_r
     dev_t[T_WSIN] = w_b * np.sin(path_t.inc)
     dev_t[T_J], dev_t[T_TH] = _interpolation(grid.x_t, grid.dx_a, grid.N_a)
@@ -219,29 +251,34 @@ def deviation_records(params, grid) -> tuple[np.ndarray, np.ndarray]:
 @numba.njit(cache=True)
 def wall_power(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t, dx_a, dx_t):
     """(friction dissipation, weight power) of the current level [W]: the trapezoidal
-    rule over the nodes the source acts on (:func:`well_source`) of mu_s N |u_i|^2 / |u| (the disc's force times the contact
-    velocity, both families) and of w_b cos I V (axial).  The energy balance of the
-    deviated pipe is dE/dt = P_top - P_bottom - D_k - D_wall + P_weight
-    (tests/drillpipe/test_deviated.py)."""
+    rule over the nodes the source acts on (:func:`well_source`) of mu_s N |u_i|^2 / |u|
+    (the disc's force times the contact velocity, both families) and of w_b cos I V
+    (axial), with the interpolations of :func:`well_source` (into the records' work
+    rows).  The energy balance of the deviated pipe is dE/dt = P_top - P_bottom - D_k -
+    D_wall + P_weight (tests/drillpipe/test_deviated.py)."""
     m_a = c[5] * c[2] / (c[0] * dx_a)   # rho A = Z_a / c_a, c_a = C_a dx_a / dt
     F_m = c[7] * m_a                     # mu_s
     N_a = alpha_a.shape[0] - 1
     N_t = alpha_t.shape[0] - 1
+    _gather_axial(alpha_t, beta_t, c[9], dev_a, N_a)
+    _gather_torsion(alpha_a, beta_a, c[5], dev_t, N_t)
     D = 0.0
     P = 0.0
     for p in range(N_a):
         wgt = 0.5 * dx_a if p == 0 else dx_a
-        v, v_t, F = _axial_node(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, p)
+        v, v_t = 0.5 * (alpha_a[p] + beta_a[p]), dev_a[A_VT, p]
+        F = normal_force(-0.5 * c[5] * (alpha_a[p] - beta_a[p]), dev_a[A_KH, p],
+                         dev_a[A_KR, p], dev_a[A_WSIN, p])
         speed = math.sqrt(v * v + v_t * v_t)
         if speed > 0.0:
             D += wgt * F_m * F * v * v / speed
         P += wgt * m_a * dev_a[A_GCOS, p] * v
     for q in range(1, N_t):
-        wgt = dx_t
-        v_a, w, F = _torsion_node(alpha_a, beta_a, alpha_t, beta_t, c, dev_t, q)
+        v_a, w = dev_t[T_VA, q], c[9] * 0.5 * (alpha_t[q] + beta_t[q])
+        F = normal_force(-dev_t[T_W, q], dev_t[T_KH, q], dev_t[T_KR, q], dev_t[T_WSIN, q])
         speed = math.sqrt(v_a * v_a + w * w)
         if speed > 0.0:
-            D += wgt * F_m * F * w * w / speed
+            D += dx_t * F_m * F * w * w / speed
     return D, P
 
 
