@@ -57,20 +57,55 @@ import numpy as np
 
 from .survey import parse_survey, sample
 
-# Rows of the axial record dev_a (one column per axial node); A_VT is work space.
-A_GCOS, A_KH, A_KR, A_WSIN, A_J, A_TH, A_VT = range(7)
-# Rows of the torsional record dev_t (one column per torsional node); T_VA, T_W work space.
-T_KH, T_KR, T_WSIN, T_J, T_TH, T_VA, T_W = range(7)
+# Work rows of both records (one column per node), written by well_source each step:
+# alpha + beta of the family, the trial contact velocity (axial, tangential), the impulse
+# bound G, |p| and the speed s.
+U_SUM, U_A, U_T, U_G, U_P, U_S = range(6)
+# Rows of the axial record dev_a: alpha_a - beta_a (work), then data.
+A_DIF, A_GCOS, A_KH, A_KR, A_WSIN, A_J, A_TH = range(6, 13)
+# Rows of the torsional record dev_t: the interpolated axial force (work), then data.
+T_W, T_KH, T_KR, T_WSIN, T_J, T_TH = range(6, 12)
 
-NEWTON_STEPS = 4
-"""Newton steps of :func:`disc_factors`, a fixed number (no test, no early exit, so the
-node loop vectorizes).  From the bound of :func:`disc_factors`, after k steps the speed
-is off by at most q^(2^k - 1) e_0 with q <= (mu - 1)^3 / 18, e_0 <= (mu - 1) |p|, mu =
-max(rho, 1 / rho): for the mass ratios rho in [0.5, 2] (a tube has
-(1 + (r_pi / r_po)^2) / 2 in [0.5, 1)), 4 steps leave at most 18^-15 |p| = 1.5e-19 |p|,
-a thousandth of the round-off of |p|; 3 steps could leave 1.6e-9 |p|
-(tests/drillpipe/test_deviated.py checks the bound at 1, 2, 3 steps and the 4-step
-result against the converged iteration)."""
+TRUNCATION = 2.0 ** -60
+"""Largest error of the Newton speed left by the step count, relative to |p| (chosen:
+below the round-off of |p|, 2^-53, by a factor 128, so the fixed count adds nothing to
+the round-off)."""
+NEWTON_MAX = 4
+"""Newton steps of :func:`disc_factors`: by its bound, enough for every G / |p| < 1 and
+every mass ratio rho in [0.5, 2] (a tube has (1 + (r_pi / r_po)^2) / 2 in [0.5, 1)):
+e_4 <= 18^-15 |p| = 1.5e-19 |p| <= TRUNCATION |p| at the worst case, mu = 2 and
+g = 2/3, where 3 steps could leave 1.6e-9 |p| (tests/drillpipe/test_deviated_prox.py)."""
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _start(v_a, v_t, G, rho):
+    """(|p|, s_0) of :func:`disc_factors`: |p| = |(v_a, rho v_t)| and the lower bound
+    s_0 = (|p| - G) / max(1, rho) of the speed."""
+    b = rho * v_t
+    p = math.sqrt(v_a * v_a + b * b)
+    return p, (p - G) * (1.0 / max(1.0, rho))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _newton_step(s, G, l_2, a_1, a_2):
+    """One Newton step on psi(s) = 1 (:func:`disc_factors`), a_i the squared velocity
+    components: s + n_2 (sqrt(n_2) - r_1 r_2) / n_3, n_2 = a_1 r_2^2 + a_2 r_1^2, n_3 =
+    a_1 r_2^3 + a_2 r_1^3, r_1 = s + G, r_2 = s + l_2."""
+    r_1, r_2 = s + G, s + l_2
+    t_1, t_2 = a_1 * r_2 * r_2, a_2 * r_1 * r_1
+    n_2 = t_1 + t_2
+    return s + n_2 * (math.sqrt(n_2) - r_1 * r_2) / (t_1 * r_2 + t_2 * r_1)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _factors(s, G, l_2, p):
+    """(k_a, k_t) of :func:`disc_factors` from the speed s: 1 for G = 0, 0 for stick
+    (|p| <= G), else s / (s + l_i); selects, and NaN for a NaN |p| (not taken as stick)."""
+    r_1, r_2 = s + G, s + l_2
+    k = s / (r_1 * r_2)
+    k_a = 1.0 if G == 0.0 else (0.0 if p <= G else k * r_2)
+    k_t = 1.0 if G == 0.0 else (0.0 if p <= G else k * r_1)
+    return k_a, k_t
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -88,34 +123,25 @@ def disc_factors(v_a, v_t, G, rho):
     Sorensen ("Computing a trust region step", SIAM J. Sci. Stat. Comput. 4(3), 1983), in
     the form that is nearly linear: psi is increasing and concave (psi'' = -3 psi Var(1/r)
     <= 0, r_i = s + l_i, the variance under the weights (v_i / r_i)^2 psi^2), and exactly
-    linear for equal masses or one component zero.  Newton from the lower bound s_0 =
-    (|p| - G) / max(1, rho) (psi(s_0) <= 1) therefore increases monotonically to the root,
-    with e_{k+1} <= K e_k^2, K = sup |psi''| / (2 psi') over [s_0, s] <= (3/8) (l_1 -
-    l_2)^2 / (r_min^2 r_max), r_min >= |p| / max(1, rho) there; with g = G / |p| and mu =
-    max(rho, 1 / rho) that is K <= (3/8) g^2 (mu - 1)^2 max(1, rho) / |p|, and the start
-    is off by e_0 <= s_u - s_0 = (1 - g) (mu - 1) |p| / max(1, rho), s_u = (|p| - G) /
-    min(1, rho) the upper bound, so q = K e_0 <= (3/8) g^2 (1 - g) (mu - 1)^3 <= (mu - 1)^3
-    / 18 (at g = 2/3)
-    and e_k <= q^(2^k - 1) e_0 (:data:`NEWTON_STEPS`).  A step is s += n_2 (sqrt(n_2) -
-    r_1 r_2) / n_3, n_2 = v_a^2 r_2^2 + v_t^2 r_1^2, n_3 = v_a^2 r_2^3 + v_t^2 r_1^3: one
-    square root and one division.  The cases are selects, not branches; a NaN input gives
-    NaN factors (it is not taken for stick).
+    linear for equal masses or one component zero.  Newton (:func:`_newton_step`) from the
+    lower bound s_0 = (|p| - G) / max(1, rho) (psi(s_0) <= 1) therefore increases
+    monotonically to the root, with e_{k+1} <= K e_k^2, K = sup |psi''| / (2 psi') over
+    [s_0, s] <= (3/8) (l_1 - l_2)^2 / (r_min^2 r_max), r_min >= |p| / max(1, rho) there;
+    with g = G / |p| and mu = max(rho, 1 / rho) that is K <= (3/8) g^2 (mu - 1)^2
+    max(1, rho) / |p|, and the start is off by e_0 <= s_u - s_0 = (1 - g) (mu - 1) |p| /
+    max(1, rho), s_u = (|p| - G) / min(1, rho) the upper bound, so
+
+        e_k <= q^(2^k - 1) e_0,   q = K e_0 <= (3/8) g^2 (1 - g) (mu - 1)^3 <= (mu - 1)^3 / 18
+
+    (the last at g = 2/3).  Here a fixed :data:`NEWTON_MAX` steps; :func:`well_source`
+    takes per step the fewer that its nodes' g allow (:func:`newton_thresholds`).
     """
-    b = rho * v_t
-    p = math.sqrt(v_a * v_a + b * b)
+    p, s = _start(v_a, v_t, G, rho)
     l_2 = G * (1.0 / rho)
     a_1, a_2 = v_a * v_a, v_t * v_t
-    s = (p - G) * (1.0 / max(1.0, rho))
-    for _ in range(NEWTON_STEPS):
-        r_1, r_2 = s + G, s + l_2
-        t_1, t_2 = a_1 * r_2 * r_2, a_2 * r_1 * r_1
-        n_2 = t_1 + t_2
-        s += n_2 * (math.sqrt(n_2) - r_1 * r_2) / (t_1 * r_2 + t_2 * r_1)
-    r_1, r_2 = s + G, s + l_2
-    k = s / (r_1 * r_2)
-    k_a = 1.0 if G == 0.0 else (0.0 if p <= G else k * r_2)
-    k_t = 1.0 if G == 0.0 else (0.0 if p <= G else k * r_1)
-    return k_a, k_t
+    for _ in range(NEWTON_MAX):
+        s = _newton_step(s, G, l_2, a_1, a_2)
+    return _factors(s, G, l_2, p)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -124,6 +150,24 @@ def disc_prox(v_a, v_t, G, rho):
     (:func:`disc_factors`; its minimization in the module doc)."""
     k_a, k_t = disc_factors(v_a, v_t, G, rho)
     return k_a * v_a, k_t * v_t
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _threshold(m, k):
+    """Largest G / |p| for which k Newton steps leave at most TRUNCATION |p|, m = mu - 1
+    (:func:`newton_thresholds`); inf if k steps suffice for every G / |p| < 1."""
+    r = (TRUNCATION / m) ** (1.0 / (2 ** k - 1)) / (0.375 * m ** 3)   # bound on g^2
+    return math.inf if r >= 4.0 / 27.0 else math.sqrt(r)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def newton_thresholds(rho):
+    """(g_1, g_2, g_3): for G / |p| <= g_k, k Newton steps leave at most TRUNCATION |p|
+    (the bound of :func:`disc_factors` with (1 - g) g^2 <= min(g^2, 4/27) and e_0 <= (mu -
+    1) |p|: q^(2^k - 1) (mu - 1) <= TRUNCATION); inf where k steps suffice for all g.
+    Above g_3, NEWTON_MAX = 4 steps, enough for rho in [0.5, 2]."""
+    m = max(rho, 1.0 / rho) - 1.0
+    return _threshold(m, 1), _threshold(m, 2), _threshold(m, 3)
 
 
 @numba.njit(cache=True, inline="always")
@@ -136,58 +180,122 @@ def normal_force(T, kh, kr, wsin):
 
 
 @numba.njit(cache=True)
-def _gather_axial(alpha_t, beta_t, r, dev_a, n):
-    """Work row A_VT: the contact velocity r_po Omega at the axial nodes 0..n - 1, Omega
-    linearly interpolated from the torsional nodes (records' indices and weights)."""
-    j_row, th_row, out = dev_a[A_J], dev_a[A_TH], dev_a[A_VT]
-    for p in range(n):
-        j = int(j_row[p])
-        th = th_row[p]
-        out[p] = r * 0.5 * ((1.0 - th) * (alpha_t[j] + beta_t[j])
-                            + th * (alpha_t[j + 1] + beta_t[j + 1]))
+def _sums(alpha, beta, total, difference):
+    """total = alpha + beta (and difference = alpha - beta, if it has entries) on all
+    nodes: the rows the interpolations read, two indexed loads per value instead of
+    four."""
+    for i in range(alpha.shape[0]):
+        total[i] = alpha[i] + beta[i]
+    for i in range(difference.shape[0]):
+        difference[i] = alpha[i] - beta[i]
 
 
 @numba.njit(cache=True)
-def _gather_torsion(alpha_a, beta_a, Z_a, dev_t, n):
-    """Work rows T_VA, T_W: V and W at the torsional nodes 1..n - 1, linearly interpolated
-    from the axial nodes."""
-    j_row, th_row, v_out, w_out = dev_t[T_J], dev_t[T_TH], dev_t[T_VA], dev_t[T_W]
+def _gather_axial(sum_t, r, dev_a, n):
+    """Work row U_T of dev_a: the contact velocity r_po Omega at the axial nodes 0..n - 1,
+    Omega linearly interpolated from the torsional nodes (records' indices and weights),
+    sum_t = alpha_t + beta_t."""
+    j_row, th_row, out = dev_a[A_J], dev_a[A_TH], dev_a[U_T]
+    for p in range(n):
+        j = int(j_row[p])
+        th = th_row[p]
+        out[p] = r * 0.5 * ((1.0 - th) * sum_t[j] + th * sum_t[j + 1])
+
+
+@numba.njit(cache=True)
+def _gather_torsion(sum_a, dif_a, Z_a, dev_t, n):
+    """Work rows U_A, T_W of dev_t: V and W at the torsional nodes 1..n - 1, linearly
+    interpolated from the axial nodes (sum_a, dif_a = alpha_a +- beta_a)."""
+    j_row, th_row, v_out, w_out = dev_t[T_J], dev_t[T_TH], dev_t[U_A], dev_t[T_W]
     for q in range(1, n):
         j = int(j_row[q])
         th = th_row[q]
-        v_out[q] = 0.5 * ((1.0 - th) * (alpha_a[j] + beta_a[j])
-                          + th * (alpha_a[j + 1] + beta_a[j + 1]))
-        w_out[q] = 0.5 * Z_a * ((1.0 - th) * (alpha_a[j] - beta_a[j])
-                                + th * (alpha_a[j + 1] - beta_a[j + 1]))
+        v_out[q] = 0.5 * ((1.0 - th) * sum_a[j] + th * sum_a[j + 1])
+        w_out[q] = 0.5 * Z_a * ((1.0 - th) * dif_a[j] + th * dif_a[j + 1])
+
+
+@numba.njit(cache=True)
+def _interpolations(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t):
+    """The rows U_SUM, A_DIF of both families and the interpolated ones, U_T of dev_a and
+    U_A, T_W of dev_t, of the current level (what :func:`well_source` and
+    :func:`wall_power` read)."""
+    _sums(alpha_a, beta_a, dev_a[U_SUM], dev_a[A_DIF])
+    _sums(alpha_t, beta_t, dev_t[U_SUM], dev_t[U_SUM, :0])
+    _gather_axial(dev_t[U_SUM], c[9], dev_a, alpha_a.shape[0] - 1)
+    _gather_torsion(dev_a[U_SUM], dev_a[A_DIF], c[5], dev_t, alpha_t.shape[0] - 1)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _axial_source(alpha_a, beta_a, c, dev_a, n):
-    """The disc step of the axial nodes 0..n - 1 in place, their contact velocity's
-    tangential part from the work row A_VT (:func:`well_source`)."""
-    dt, dtm, rho, hz = c[2], c[2] * c[7], c[8], -0.5 * c[5]
-    gcos, kh, kr, wsin, v_t = dev_a[A_GCOS], dev_a[A_KH], dev_a[A_KR], dev_a[A_WSIN], dev_a[A_VT]
+def _axial_trial(c, dev_a, n):
+    """Work rows U_A (V plus the weight impulse dt B_F g cos I) and U_G (dt mu_s N / m_a)
+    of the axial nodes 0..n - 1."""
+    dt, dtm, hz = c[2], c[2] * c[7], -0.5 * c[5]
+    gcos, kh, kr, wsin = dev_a[A_GCOS], dev_a[A_KH], dev_a[A_KR], dev_a[A_WSIN]
+    total, dif, u_a, G = dev_a[U_SUM], dev_a[A_DIF], dev_a[U_A], dev_a[U_G]
     for p in range(n):
-        F = normal_force(hz * (alpha_a[p] - beta_a[p]), kh[p], kr[p], wsin[p])
-        v = 0.5 * (alpha_a[p] + beta_a[p])
-        trial = v + dt * gcos[p]
-        k_a, _ = disc_factors(trial, v_t[p], dtm * F, rho)
-        dv = trial * k_a - v
+        u_a[p] = 0.5 * total[p] + dt * gcos[p]
+        G[p] = dtm * normal_force(hz * dif[p], kh[p], kr[p], wsin[p])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _torsion_trial(c, dev_t, n):
+    """Work rows U_T (r_po Omega) and U_G (dt mu_s N / m_a) of the torsional nodes
+    1..n - 1, N from the interpolated force in T_W."""
+    dtm, r = c[2] * c[7], c[9]
+    kh, kr, wsin, W = dev_t[T_KH], dev_t[T_KR], dev_t[T_WSIN], dev_t[T_W]
+    total, u_t, G = dev_t[U_SUM], dev_t[U_T], dev_t[U_G]
+    for q in range(1, n):
+        u_t[q] = r * 0.5 * total[q]
+        G[q] = dtm * normal_force(-W[q], kh[q], kr[q], wsin[q])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _disc_start(dev, rho, g, lo, hi):
+    """Work rows U_P, U_S (|p| and the start s_0 of :func:`disc_factors`) of the nodes
+    lo..hi - 1 from U_A, U_T, U_G; returns the Newton steps they need: 1 plus the number
+    of thresholds g (:func:`newton_thresholds`) that G / |p| of some slipping node
+    exceeds (integer counts, so the loop vectorizes)."""
+    u_a, u_t, G, P, S = dev[U_A], dev[U_T], dev[U_G], dev[U_P], dev[U_S]
+    n_1 = n_2 = n_3 = 0
+    for i in range(lo, hi):
+        p, S[i] = _start(u_a[i], u_t[i], G[i], rho)
+        P[i] = p
+        slip = p > G[i]
+        n_1 += 1 if slip and G[i] > g[0] * p else 0
+        n_2 += 1 if slip and G[i] > g[1] * p else 0
+        n_3 += 1 if slip and G[i] > g[2] * p else 0
+    return 1 + (n_1 > 0) + (n_2 > 0) + (n_3 > 0)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _newton_pass(dev, rho, lo, hi):
+    """One Newton step (:func:`_newton_step`) of the speed row U_S, nodes lo..hi - 1."""
+    u_a, u_t, G, S = dev[U_A], dev[U_T], dev[U_G], dev[U_S]
+    inv_rho = 1.0 / rho
+    for i in range(lo, hi):
+        S[i] = _newton_step(S[i], G[i], G[i] * inv_rho, u_a[i] * u_a[i], u_t[i] * u_t[i])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _axial_update(alpha_a, beta_a, rho, dev_a, n):
+    """The axial nodes' new velocity k_a U_A (:func:`_factors`) into alpha_a, beta_a."""
+    total, u_a, G, P, S = dev_a[U_SUM], dev_a[U_A], dev_a[U_G], dev_a[U_P], dev_a[U_S]
+    inv_rho = 1.0 / rho
+    for p in range(n):
+        k_a, _ = _factors(S[p], G[p], G[p] * inv_rho, P[p])
+        dv = u_a[p] * k_a - 0.5 * total[p]
         alpha_a[p] += dv
         beta_a[p] += dv
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _torsion_source(alpha_t, beta_t, c, dev_t, n):
-    """The disc step of the torsional nodes 1..n - 1 in place, V and W from the work rows
-    T_VA, T_W (:func:`well_source`)."""
-    dtm, rho, r = c[2] * c[7], c[8], c[9]
-    kh, kr, wsin, v_a, W = dev_t[T_KH], dev_t[T_KR], dev_t[T_WSIN], dev_t[T_VA], dev_t[T_W]
+def _torsion_update(alpha_t, beta_t, rho, dev_t, n):
+    """The torsional nodes' new velocity k_t Omega (:func:`_factors`) into alpha_t, beta_t."""
+    total, G, P, S = dev_t[U_SUM], dev_t[U_G], dev_t[U_P], dev_t[U_S]
+    inv_rho = 1.0 / rho
     for q in range(1, n):
-        F = normal_force(-W[q], kh[q], kr[q], wsin[q])
-        omega = 0.5 * (alpha_t[q] + beta_t[q])
-        _, k_t = disc_factors(v_a[q], r * omega, dtm * F, rho)
-        d_omega = omega * (k_t - 1.0)
+        _, k_t = _factors(S[q], G[q], G[q] * inv_rho, P[q])
+        d_omega = 0.5 * total[q] * (k_t - 1.0)
         alpha_t[q] += d_omega
         beta_t[q] += d_omega
 
@@ -197,20 +305,29 @@ def well_source(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t):
     """The weight and wall-friction source of one step in place (module doc).
 
     c: kernels.CONSTANTS (dt = c[2], mu_s / m_a = c[7], m_t / m_a = c[8], r_po = c[9]).
-    Each node's increment comes from the disc step (:func:`disc_factors`) of its trial
-    velocity and goes on alpha and beta, on the nodes whose velocity the step leaves free
-    (axial 0..N_a - 1, torsional 1..N_t - 1).  Four passes, so that the two heavy ones
-    run over contiguous rows and vectorize: first the interpolations of each family's
-    values at the other's nodes into the records' work rows (indexed loads, the level
-    before the source), then the disc steps of the axial and of the torsional nodes in
-    place; every node sees the level before the source.
+    Each node's new velocity comes from the disc step (:func:`disc_factors`) of its trial
+    velocity and goes on alpha and beta as the same increment, on the nodes whose velocity
+    the step leaves free (axial 0..N_a - 1, torsional 1..N_t - 1).  In passes over the
+    records' work rows, so that the ones with square roots and divisions run over
+    contiguous rows and vectorize: the interpolations of each family's values at the
+    other's nodes (indexed loads) and the trial velocities and bounds, all from the level
+    before the source; the start of the disc's Newton iteration, with the number of steps
+    the family's largest G / |p| needs (:func:`newton_thresholds`); that many Newton passes;
+    the update of the state.
     """
+    rho = c[8]
     N_a = alpha_a.shape[0] - 1
     N_t = alpha_t.shape[0] - 1
-    _gather_axial(alpha_t, beta_t, c[9], dev_a, N_a)
-    _gather_torsion(alpha_a, beta_a, c[5], dev_t, N_t)
-    _axial_source(alpha_a, beta_a, c, dev_a, N_a)
-    _torsion_source(alpha_t, beta_t, c, dev_t, N_t)
+    _interpolations(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t)
+    _axial_trial(c, dev_a, N_a)
+    _torsion_trial(c, dev_t, N_t)
+    g = newton_thresholds(rho)
+    for _ in range(_disc_start(dev_a, rho, g, 0, N_a)):
+        _newton_pass(dev_a, rho, 0, N_a)
+    for _ in range(_disc_start(dev_t, rho, g, 1, N_t)):
+        _newton_pass(dev_t, rho, 1, N_t)
+    _axial_update(alpha_a, beta_a, rho, dev_a, N_a)
+    _torsion_update(alpha_t, beta_t, rho, dev_t, N_t)
 
 
 def _interpolation(x: np.ndarray, nodes_dx: float, n_cells: int):
@@ -226,22 +343,23 @@ def deviation_records(params, grid) -> tuple[np.ndarray, np.ndarray]:
     (PipeGrid), built once; empty (0, 0) arrays when params.survey is "" (the vertical
     pipe of (5.2b), no gravity, no wall).
 
-    dev_a rows: B_F g cos I (the weight's acceleration), kappa_h, kappa_r, w_b sin I, the
-    torsional interpolation index and weight, a work row (:func:`well_source`); dev_t
-    rows: kappa_h, kappa_r, w_b sin I, the axial interpolation index and weight, two work
-    rows (DrillPipeParams has checked that the survey reaches L).
+    Both begin with the work rows U_SUM..U_S of :func:`well_source`.  dev_a then holds
+    a work row A_DIF, B_F g cos I (the weight's acceleration), kappa_h, kappa_r, w_b sin I, the torsional
+    interpolation index and weight; dev_t a work row T_W, then kappa_h, kappa_r, w_b sin I,
+    the axial interpolation index and weight (DrillPipeParams has checked that the survey
+    reaches L).
     """
     sv = parse_survey(params.survey, "DrillPipeParams.survey")
     if sv is None:
         return np.zeros((0, 0)), np.zeros((0, 0))
     w_b = params.B_F * params.rho * params.A * params.g
     path_a, path_t = sample(sv, grid.x_a), sample(sv, grid.x_t)
-    dev_a = np.zeros((7, grid.N_a + 1))
+    dev_a = np.zeros((13, grid.N_a + 1))
     dev_a[A_GCOS] = params.B_F * params.g * np.cos(path_a.inc)
     dev_a[A_KH], dev_a[A_KR] = path_a.kappa_h, path_a.kappa_r
     dev_a[A_WSIN] = w_b * np.sin(path_a.inc)
     dev_a[A_J], dev_a[A_TH] = _interpolation(grid.x_a, grid.dx_t, grid.N_t)
-    dev_t = np.zeros((7, grid.N_t + 1))
+    dev_t = np.zeros((12, grid.N_t + 1))
     dev_t[T_KH], dev_t[T_KR] = path_t.kappa_h, path_t.kappa_r
     dev_t[T_WSIN] = w_b * np.sin(path_t.inc)
     dev_t[T_J], dev_t[T_TH] = _interpolation(grid.x_t, grid.dx_a, grid.N_a)
@@ -260,13 +378,12 @@ def wall_power(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t, dx_a, dx_t):
     F_m = c[7] * m_a                     # mu_s
     N_a = alpha_a.shape[0] - 1
     N_t = alpha_t.shape[0] - 1
-    _gather_axial(alpha_t, beta_t, c[9], dev_a, N_a)
-    _gather_torsion(alpha_a, beta_a, c[5], dev_t, N_t)
+    _interpolations(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t)
     D = 0.0
     P = 0.0
     for p in range(N_a):
         wgt = 0.5 * dx_a if p == 0 else dx_a
-        v, v_t = 0.5 * (alpha_a[p] + beta_a[p]), dev_a[A_VT, p]
+        v, v_t = 0.5 * (alpha_a[p] + beta_a[p]), dev_a[U_T, p]
         F = normal_force(-0.5 * c[5] * (alpha_a[p] - beta_a[p]), dev_a[A_KH, p],
                          dev_a[A_KR, p], dev_a[A_WSIN, p])
         speed = math.sqrt(v * v + v_t * v_t)
@@ -274,7 +391,7 @@ def wall_power(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t, dx_a, dx_t):
             D += wgt * F_m * F * v * v / speed
         P += wgt * m_a * dev_a[A_GCOS, p] * v
     for q in range(1, N_t):
-        v_a, w = dev_t[T_VA, q], c[9] * 0.5 * (alpha_t[q] + beta_t[q])
+        v_a, w = dev_t[U_A, q], c[9] * 0.5 * (alpha_t[q] + beta_t[q])
         F = normal_force(-dev_t[T_W, q], dev_t[T_KH, q], dev_t[T_KR, q], dev_t[T_WSIN, q])
         speed = math.sqrt(v_a * v_a + w * w)
         if speed > 0.0:
