@@ -33,8 +33,15 @@ per node): with the trial velocity u* (transported, plus the weight impulse dt w
 m_a = rho A, m_t = rho J / r_po^2 (the masses of the two velocity components per length):
 u = 0 if |(m_a u*_a, m_t u*_t)| <= dt mu_s N (stick, so a node whose velocity would
 change sign within the step stops), else u_i = u*_i m_i s / (m_i s + dt mu_s N) with the
-speed s = |u| > 0 the root of sum_i (m_i u*_i / (m_i s + dt mu_s N))^2 = 1
-(:func:`disc_prox`).
+speed s = |u| > 0 the root of sum_i (m_i u*_i / (m_i s + dt mu_s N))^2 = 1.  The root
+is found by Newton's method on the equivalent, nearly linear form psi(s) = 1 of
+:func:`disc_factors`, branch-free: the cases (no wall force, stick, slip) are selects,
+and the number of steps is not decided by a convergence test but by a derived error
+bound, a fixed NEWTON_MAX = 4 in :func:`disc_prox` and per step in :func:`well_source`
+the fewest that the largest G / |p| of the family's nodes allows
+(:func:`newton_thresholds`), so that the truncation stays below 2^-60 |p|.  The nodes are
+processed in passes over work rows of the records (:func:`well_source`), the ones with
+square roots and divisions contiguous, so that they vectorize.
 
 Nodes.  The source acts on the nodes whose velocity the step does not impose: axial nodes
 0..N_a - 1 (the top has the hook-load, a force), torsional nodes 1..N_t - 1.  The half
