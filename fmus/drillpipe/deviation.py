@@ -261,25 +261,27 @@ def _disc_start(dev, rho, g, lo, hi):
     """Work rows U_P, U_S (|p| and the start s_0 of :func:`disc_factors`) of the nodes
     lo..hi - 1 from U_A, U_T, U_G; returns the Newton steps they need: 1 plus the number
     of thresholds g (:func:`newton_thresholds`) that G / |p| of some slipping node
-    exceeds (integer counts, so the loop vectorizes)."""
-    u_a, u_t, G, P, S = dev[U_A], dev[U_T], dev[U_G], dev[U_P], dev[U_S]
+    exceeds (integer counts and row slices from 0, the loop forms that vectorize)."""
+    u_a, u_t, G = dev[U_A, lo:hi], dev[U_T, lo:hi], dev[U_G, lo:hi]
+    P, S = dev[U_P, lo:hi], dev[U_S, lo:hi]
     n_1 = n_2 = n_3 = 0
-    for i in range(lo, hi):
-        p, S[i] = _start(u_a[i], u_t[i], G[i], rho)
-        P[i] = p
+    for i in range(G.shape[0]):
+        p, s = _start(u_a[i], u_t[i], G[i], rho)
+        P[i], S[i] = p, s
         slip = p > G[i]
-        n_1 += 1 if slip and G[i] > g[0] * p else 0
-        n_2 += 1 if slip and G[i] > g[1] * p else 0
-        n_3 += 1 if slip and G[i] > g[2] * p else 0
+        n_1 += 1 if slip & (G[i] > g[0] * p) else 0
+        n_2 += 1 if slip & (G[i] > g[1] * p) else 0
+        n_3 += 1 if slip & (G[i] > g[2] * p) else 0
     return 1 + (n_1 > 0) + (n_2 > 0) + (n_3 > 0)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _newton_pass(dev, rho, lo, hi):
-    """One Newton step (:func:`_newton_step`) of the speed row U_S, nodes lo..hi - 1."""
-    u_a, u_t, G, S = dev[U_A], dev[U_T], dev[U_G], dev[U_S]
+    """One Newton step (:func:`_newton_step`) of the speed row U_S, nodes lo..hi - 1 (row
+    slices from 0: a loop from lo does not vectorize)."""
+    u_a, u_t, G, S = dev[U_A, lo:hi], dev[U_T, lo:hi], dev[U_G, lo:hi], dev[U_S, lo:hi]
     inv_rho = 1.0 / rho
-    for i in range(lo, hi):
+    for i in range(S.shape[0]):
         S[i] = _newton_step(S[i], G[i], G[i] * inv_rho, u_a[i] * u_a[i], u_t[i] * u_t[i])
 
 
