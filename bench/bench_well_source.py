@@ -7,11 +7,13 @@ compiled loops, as the monolithic solver calls the kernels:
 - vertical step: kernels.pipe_update with empty records (the vertical pipe of (5.2b));
 - deviated step: kernels.pipe_update with the survey's records; the source's cost per node
   is (deviated - vertical) / (N_a + N_t - 1);
-- disc_prox alone: the backward-Euler disc step on a table of trial velocities and impulse
-  bounds, half taken from the nodes of the running pipe and half drawn at random over the
-  range the records can hold (mass ratio in [0.5, 1], G / |p| in (0, 1.2));
+- disc_prox alone, called node by node: the backward-Euler disc step on a table of trial
+  velocities and impulse bounds, half taken from the axial nodes of the running pipe and
+  half drawn at random (G / |p| uniform in (0, 1.2)), at the pipe's mass ratio;
 - interpolation alone: the other family's velocity and the axial force at every node,
-  linearly interpolated with the records' indices and weights (what well_source gathers).
+  linearly interpolated with the records' indices and weights (what well_source gathers:
+  deviation._interpolations where the tree has it, else the same values four indexed
+  loads each).
 Each figure is the best of BATCHES batches (the machine may be shared).
 
     python3 bench/bench_well_source.py                 ns per node of each part
@@ -58,7 +60,15 @@ def _prox(reps, table, rho, out):
 
 
 @numba.njit
-def _interpolate(n, alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t, out):
+def _interpolate_rows(n, alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t, out):
+    """The interpolations of a tree with deviation._interpolations (out unused)."""
+    for _ in range(n):
+        deviation._interpolations(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t)
+    return 0.0
+
+
+@numba.njit
+def _interpolate_loads(n, alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t, out):
     """The gathers of well_source: Omega at the axial nodes, V and W at the torsional ones."""
     ja, ta = deviation.A_J, deviation.A_TH
     jt, tt = deviation.T_J, deviation.T_TH
@@ -135,6 +145,8 @@ def comparison_cases() -> dict:
         return reps * table.shape[1], time.perf_counter() - t0, "ok"
     cases["disc_prox"] = prox
     gathered = np.empty((3, max(pipe.grid.N_a, pipe.grid.N_t) + 1))
+    _interpolate = (_interpolate_rows if hasattr(deviation, "_interpolations")
+                    else _interpolate_loads)
 
     def interpolation(warm_up):
         n = 1 if warm_up else STEPS
