@@ -1,7 +1,8 @@
 """Performance indicators over a steady-state window (Sec. 5.4, eqs. 5.47-5.49).
 
 All functions take time series sampled on a uniform grid (the macro grid of a run) and
-average over the samples with t >= t_start (the steady-state window).
+average over the samples with t >= t_start (the steady-state window), or over the samples
+of a mask (:func:`masked_kpis`).
 """
 from __future__ import annotations
 
@@ -39,12 +40,18 @@ def window(t: np.ndarray, t_start: float) -> np.ndarray:
 
 
 def compute_kpis(t, V_b, Omega_b, d, W_c, W_f, T_c, T_f, T_L, a: float, t_start: float) -> KPIs:
-    """KPIs (5.47-5.49) and MSE from a run's time series, averaged over t >= t_start.
+    """KPIs (5.47-5.49) and MSE from a run's time series, averaged over t >= t_start."""
+    return masked_kpis(window(t, t_start), V_b, Omega_b, d, W_c, W_f, T_c, T_f, T_L, a)
+
+
+def masked_kpis(m, V_b, Omega_b, d, W_c, W_f, T_c, T_f, T_L, a: float) -> KPIs:
+    """KPIs (5.47-5.49) and MSE averaged over the samples selected by the boolean mask m
+    (the steady-state window, or the time the bit spends in one layer,
+    :mod:`drillcosim.analysis.layer_kpis`).
 
     MSE is the work of the torque on bit per unit volume of rock removed:
     E = <T_b Omega_b> / (pi a^2 <V_b>), which for steady drilling equals 2 T / (a^2 d) (3.26).
     """
-    m = window(t, t_start)
     mean = lambda x: float(np.mean(np.asarray(x)[m]))
     Tc, Tf, Wc, Wf, TL = mean(T_c), mean(T_f), mean(W_c), mean(W_f), mean(T_L)
     TL_w = np.asarray(T_L)[m]

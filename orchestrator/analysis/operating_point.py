@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from drillcosim.solvers.chapter5 import initial_model, simulate
-from drillcosim.analysis.kpis import KPIs, compute_kpis
+from drillcosim.analysis.kpis import KPIs, compute_kpis, masked_kpis
 from drillcosim.presets import chapter5
 from drillcosim.cosim.records import RunResult
 
@@ -12,12 +12,20 @@ T_END = 80.0    # s: chosen, the limit cycle of the nominal point is settled aft
 T_START = 40.0  # s: start of the averaging window (whole limit cycles of ~2.5-3 s)
 
 
+KPI_SIGNALS = ("bha.V_b", "bha.Omega_b", "bitrock.d", "bitrock.W_c", "bha.W_f", "bitrock.T_c",
+               "bha.T_f", "pipe.T_L")
+"""The record's signals of :func:`~drillcosim.analysis.kpis.compute_kpis`, in its order
+(monolithic and co-simulation column names are the same)."""
+
+
 def run_kpis(result: RunResult, a: float, t_start: float = T_START) -> KPIs:
-    """The KPIs of a chapter-5 run record (monolithic or co-simulation column names)."""
-    v = result.values
-    return compute_kpis(result.time, v["bha.V_b"], v["bha.Omega_b"], v["bitrock.d"],
-                        v["bitrock.W_c"], v["bha.W_f"], v["bitrock.T_c"], v["bha.T_f"],
-                        v["pipe.T_L"], a, t_start)
+    """The KPIs of a chapter-5 run record over t >= t_start."""
+    return compute_kpis(result.time, *(result.values[n] for n in KPI_SIGNALS), a, t_start)
+
+
+def run_kpis_on(result: RunResult, mask, a: float) -> KPIs:
+    """The KPIs of a chapter-5 run record over the samples of a boolean mask."""
+    return masked_kpis(mask, *(result.values[n] for n in KPI_SIGNALS), a)
 
 
 def stick_fraction(result: RunResult, t_start: float = T_START) -> float:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 
+from drillcosim.analysis.layer_kpis import TYPE_KPI_NAMES
 from drillcosim.studies.spec import StudySpec, parse_spec
 
 kN = 1e3
@@ -100,17 +101,25 @@ BUILTIN = {
                     "path (soft-string wall friction, drillpipe.deviation) to 0, 30, 60, 90 deg "
                     "and the chapter-2 stabilizer friction at that inclination (BhaLumped), "
                     "drilling the chapter-4 interbedded formation (Table 4.1 beds, H = b), "
-                    "at chapter-5 operating points, L = 1000 m.",
-        # the co-simulation: the lumped BHA with the stabilizer friction has no monolithic
-        # twin under the distributed pipe; H_0 39.6 and 56.6 kN x 60 and 120 rpm (chosen:
-        # the nominal point and its neighbours on the ch5_operating map; 73.6 kN and above
-        # lift the bit off the 150 MPa beds of Table 4.1, the steady state C.7 has V_0 <= 0)
+                    "at chapter-5 operating points, L = 1000 m; KPIs over the window and per "
+                    "rock type (soft / hard beds, drillcosim.analysis.layer_kpis).",
+        # The co-simulation: the lumped BHA with the stabilizer friction has no monolithic
+        # twin under the distributed pipe (and BhaAst, the monolithic solver's BHA, needs a
+        # path ending vertical).  H_0 (chosen among the ch5_operating values): the bit's
+        # steady weight W_b0 = W_g - H_0 of Appendix C.1 must exceed the hard beds' contact
+        # strength n sigma a l_n = 155.5 kN (5.8a, 200 MPa) for the bit to drill through
+        # them, so H_0 < 51.2 kN: 16.9 and 39.6 kN; 56.6 kN (W_b0 = 150.1 kN, the nominal
+        # point) stays in the grid to show the stall in the first hard bed; 73.6 kN and
+        # above lift the bit off the 150 MPa beds (the steady state C.7 has V_0 <= 0).
+        # Run length: the chapter-5 80 s, KPIs over 40-80 s (RUN_DEFAULTS); 48 runs took
+        # about ten minutes on two workers (README, "Deviated wells").
         fixed={"L": 1000.0, "interbedded": True},
         run={"bha": "lumped"},
         kpis=["rop", "doc", "efficiency", "contact_ratio", "mse", "stick_fraction",
-              "torsional_stick", "omega_b_peak", "t0_fluctuation", "t0_mean", "hook_load"],
+              "torsional_stick", "omega_b_peak", "t0_fluctuation", "t0_mean", "hook_load",
+              *TYPE_KPI_NAMES],
         grid=dict(product={"inclination_deg": [0.0, 30.0, 60.0, 90.0], "model": ["BM", "AST"],
-                           "H_0": [39.6 * kN, 56.6 * kN], "rpm": [60.0, 120.0]})),
+                           "H_0": [16.9 * kN, 39.6 * kN, 56.6 * kN], "rpm": [60.0, 120.0]})),
     "rig_stick_slip": dict(
         name="rig_stick_slip", family="chapter5",
         description="Rig speed control where the prescribed-speed BM sticks torsionally "

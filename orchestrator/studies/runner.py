@@ -132,6 +132,7 @@ def _chapter5_result(task: RunTask):
 
 
 def _chapter5(task: RunTask):
+    from drillcosim.analysis.layer_kpis import TYPE_NAMES, rock_types, type_kpis
     from drillcosim.analysis.operating_point import run_kpis, stick_fraction
     from drillcosim.analysis.torsional import torsional_kpis
 
@@ -144,9 +145,11 @@ def _chapter5(task: RunTask):
     if r.ok:
         k = run_kpis(r, task.system.bitrock.bit.a, task.settings["t_start"])
         t_start = task.settings["t_start"]
+        loads = rig_loads(r, task.system, t_start)
         kpis.update(k.as_dict(), stick_fraction=stick_fraction(r, t_start),
-                    **torsional_kpis(r, task.system.rig.Omega_0, t_start),
-                    **rig_loads(r, task.system, t_start))
+                    **torsional_kpis(r, task.system.rig.Omega_0, t_start), **loads)
+        if len(rock_types(task.system.bitrock)) == len(TYPE_NAMES):
+            kpis.update(type_kpis(r, task.system.bitrock, t_start, loads["hook_load"]))
     if (bounce or backward) and r.ok:
         row["message"] = r.verdict
     record = {"t": r.time, **{name: r.values[name] for name in DISTRIBUTED_SERIES

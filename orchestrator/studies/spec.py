@@ -53,6 +53,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from drillcosim.analysis.layer_kpis import TYPE_KPI_NAMES
 from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
 from drillcosim.presets import PRESETS, SystemParams
 
@@ -84,8 +85,11 @@ KPI_NAMES = {
     "chapter5": ("rop", "doc", "efficiency", "contact_ratio", "toi_ratio", "mse", "omega_b",
                  "stick_fraction", "torsional_stick", "omega_b_peak", "t0_fluctuation"),
 }
-# KPIs a study may ask for beyond its family's default set (runner: computed for every run)
-KPI_OPTIONAL = {"chapter2": (), "chapter4": (), "chapter5": ("t0_mean", "hook_load")}
+# KPIs a study may ask for beyond its family's default set (runner: computed for every run;
+# the per-layer ones, <kpi>_soft / <kpi>_hard of drillcosim.analysis.layer_kpis, for runs
+# through an interbedded formation, NaN otherwise)
+KPI_OPTIONAL = {"chapter2": (), "chapter4": (),
+                "chapter5": ("t0_mean", "hook_load") + TYPE_KPI_NAMES}
 
 _SECTIONS = ("pipe", "bha", "bitrock.bit", "bitrock", "rig", "stabilizer", "rock")
 _DEGREES = {"bha.beta_deg": "bha.beta", "stabilizer.Theta_deg": "stabilizer.Theta"}
