@@ -147,14 +147,24 @@ def stick_slip_frequency(system: SystemParams) -> float:
 
 def rig_defaults(system: SystemParams, ss) -> tuple[dict, dict]:
     """The TopDrive and Drawworks values the chapter-5 string gives (drillcosim.systems.rig):
-    the pipe's Z = J G / c_t and omega_s, the steady start of Appendix C.1 (Omega_0, T_00),
-    the pipe's step; W_string = W_g (the BHA's weight, C.7) and W_set = W_g - H_0."""
-    W_g = system.bha.M * system.bha.g
+    the pipe's Z = J G / c_t and omega_s, the steady start of Appendix C.1 (Omega_0 and the
+    surface torque T_0 of :func:`pipe_start`), the pipe's step; the drawworks' W_string,
+    H_max = W_string, W_set = W_string - H_0 and H_init = H_0 with H_0 the hook-load of
+    :func:`pipe_start`, so that "wob" holds the prescribed hook-load.
+
+    W_string is the hook-load with the bit off bottom.  Vertical pipe without a survey
+    (5.2b carries no pipe weight): the BHA's weight W_g (C.7), so W_set = W_g - H_0 is the
+    bit's static weight.  Surveyed pipe: :func:`string_weight`, the string's weight along
+    the path, so W_set is the bit's weight there too (W_b0 up to the change of the wall
+    drag between on and off bottom)."""
+    H_0, T_0, _ = pipe_start(system, ss)
+    W_string = (string_weight(system, ss) if system.pipe.survey
+                else system.bha.M * system.bha.g)
     topdrive = {"Z": system.pipe.Z_t, "omega_s": stick_slip_frequency(system),
-                "dt": system.pipe.dt, "Omega_init": ss.Omega_0, "T0_init": ss.T_00,
+                "dt": system.pipe.dt, "Omega_init": ss.Omega_0, "T0_init": T_0,
                 "Omega_set": system.rig.Omega_0}
-    drawworks = {"W_string": W_g, "H_max": W_g, "W_set": W_g - system.rig.H_0,
-                 "H_init": system.rig.H_0, "dt": system.pipe.dt}
+    drawworks = {"W_string": W_string, "H_max": W_string, "W_set": W_string - H_0,
+                 "H_init": H_0, "dt": system.pipe.dt}
     return topdrive, drawworks
 
 
@@ -182,12 +192,35 @@ def pipe_start(system: SystemParams, ss) -> tuple[float, float, float]:
     """
     if not system.pipe.survey:
         return system.rig.H_0, ss.T_00, 1.0
-    pipe = PipeStepper(system.pipe)
-    cos_L = math.cos(sample(parse_survey(system.pipe.survey), [system.pipe.L]).inc[0])
+    cos_L = _cos_end(system)
     W_L = ss.W_L0 + sum(system.bha.gravity_loads) * (1.0 - cos_L)
+    H_0, T_0 = _top_loads(system, ss, W_L, ss.T_L0)
+    return H_0, T_0, cos_L
+
+
+def string_weight(system: SystemParams, ss) -> float:
+    """The hook-load of a surveyed string with the bit off bottom [N]: the BHA hanging from
+    the pipe with its weight along the hole at the bit (end force -M g cos I_L, no torque on
+    the bit) and the pipe moving as at the steady state ss (V_0, Omega_0), so that it carries
+    its weight along the path, B_F rho A g cos I, less the same kind of wall drag and
+    damping as in drilling (drillpipe.deviation.steady_profile).  This is what an
+    auto-driller reads as the string's weight before it sets a weight on bit."""
+    W_L = -sum(system.bha.gravity_loads) * _cos_end(system)
+    return _top_loads(system, ss, W_L, 0.0)[0]
+
+
+def _cos_end(system: SystemParams) -> float:
+    """cos I_L, the cosine of the surveyed path's inclination at the bit."""
+    return math.cos(sample(parse_survey(system.pipe.survey), [system.pipe.L]).inc[0])
+
+
+def _top_loads(system: SystemParams, ss, W_L: float, T_L: float) -> tuple[float, float]:
+    """(hook-load, surface torque) of the surveyed pipe's steady profile at (ss.V_0,
+    ss.Omega_0) with the end force W_L and torque T_L at the bit."""
+    pipe = PipeStepper(system.pipe)
     W, T = steady_profile(system.pipe, pipe.grid, pipe.dev_a, pipe.dev_t, ss.V_0, ss.Omega_0,
-                          W_L, ss.T_L0, False)
-    return -float(W[0]), float(T[0]), cos_L
+                          W_L, T_L, False)
+    return -float(W[0]), float(T[0])
 
 
 def _toml_value(v) -> str:
