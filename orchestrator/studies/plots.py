@@ -30,17 +30,18 @@ LABELS = {"rop": "ROP [mm/s]", "efficiency": r"efficiency $\eta$ [-]", "doc": "d
 SCALE = {"rop": 1e3, "doc": 1e3, "P_f": 1e-3, "E": 1e-6, "S": 1e-6}
 
 
-def _y(df: pd.DataFrame, kpi: str) -> np.ndarray:
-    return df[kpi].to_numpy(dtype=float) * SCALE.get(kpi, 1.0)
+def _y(df: pd.DataFrame, kpi: str, scale: float | None = None) -> np.ndarray:
+    return df[kpi].to_numpy(dtype=float) * (SCALE.get(kpi, 1.0) if scale is None else scale)
 
 
-def _line(ax, df, x, kpi, label, color, ls="-", marker="o", xscale=1.0):
+def _line(ax, df, x, kpi, label, color, ls="-", marker="o", xscale=1.0, yscale=None):
     """A KPI curve; invalid runs hollow (and the line broken there).  A text axis (the top
-    drive's controller) is drawn as categories."""
+    drive's controller) is drawn as categories.  ``yscale``: the KPI's factor (default
+    SCALE's)."""
     df = df.sort_values(x)
     col = df[x]
     xs = col.to_numpy(float) * xscale if pd.api.types.is_numeric_dtype(col) else col.to_numpy(str)
-    ys, ok = _y(df, kpi), df["valid"].to_numpy(bool)
+    ys, ok = _y(df, kpi, yscale), df["valid"].to_numpy(bool)
     ax.plot(xs, np.where(ok, ys, np.nan), ls=ls, color=color, marker=marker, ms=4, label=label)
     if (~ok).any():
         ax.plot(xs[~ok], ys[~ok], ls="none", marker=marker, ms=6, mfc="none", color=color,
@@ -334,6 +335,36 @@ def _rig_control(df, out):
     return paths
 
 
+DEVIATED_PANELS = (("rop", "ROP [mm/s]", 1e3), ("efficiency", r"efficiency $\eta$ [-]", 1.0),
+                   ("t0_mean", r"mean $T_0$ [kN m]", 1e-3))
+
+
+def _deviated_layered(df, out):
+    """Per operating point (H_0, Omega_0): ROP, efficiency and mean surface torque in the
+    soft and the hard beds (solid / dashed; drillcosim.analysis.layer_kpis) and the
+    hook-load against the inclination, BM and AST (not valid: hollow)."""
+    paths = []
+    for (H_0, rpm), g in df.groupby(["H_0", "rpm"]):
+        fig, ax = plt.subplots(1, len(DEVIATED_PANELS) + 1, figsize=(13, 3.4))
+        for model, c in (("BM", "tab:red"), ("AST", "tab:blue")):
+            d = g[g["model"] == model]
+            for a, (kpi, label, scale) in zip(ax, DEVIATED_PANELS):
+                for layer, ls in (("soft", "-"), ("hard", "--")):
+                    _line(a, d, "inclination_deg", f"{kpi}_{layer}", f"{model}, {layer}", c,
+                          ls=ls, yscale=scale)
+                a.set_ylabel(label, fontsize=8)
+            _line(ax[-1], d, "inclination_deg", "hook_load", model, c, yscale=1e-3)
+        ax[-1].set_ylabel("hook-load [kN]", fontsize=8)
+        for a in ax:
+            a.set_xlabel("inclination at the bit [deg]", fontsize=8)
+            a.grid(alpha=0.3)
+        ax[0].legend(fontsize=6)
+        paths.append(_save(fig, out, f"deviated_layered_{H_0 / kN:g}kN_{rpm:g}rpm",
+                           f"Deviated well, interbedded rock: chapter-5 H_0 = {H_0 / kN:g} kN "
+                           f"(bit weight W_g - H_0), {rpm:g} rpm; per layer type"))
+    return paths
+
+
 def _generic(df, spec, out):
     paths = []
     axes = list(spec.axes)
@@ -358,7 +389,8 @@ def _generic(df, spec, out):
 PLOTTERS = {"ch2_operating": _ch2_operating, "ch2_tool_design": _ch2_tool_design,
             "ch4_layers": _ch4_layers, "ch5_operating": _ch5_operating,
             "ch5_tuning": _ch5_tuning, "ch5_robustness": _ch5_robustness,
-            "rig_control": _rig_control, "rig_stick_slip": _rig_control}
+            "rig_control": _rig_control, "rig_stick_slip": _rig_control,
+            "deviated_layered": _deviated_layered}
 
 
 def plot_store(store_path, out_dir=None) -> list[Path]:

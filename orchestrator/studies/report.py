@@ -282,10 +282,67 @@ def _rig_control(df):
     return rows
 
 
+STALL_ROP = 1e-4
+"""Chosen: a run whose window ROP is below 0.1 mm/s has stalled (the drilling runs of the
+deviated_layered study have 3-16 mm/s, the stalled ones below 0.01 mm/s)."""
+
+
+def _deviated_layered(df):
+    """Beyond the thesis: what the inclination and the AST change, per layer type, over the
+    valid runs that drill (ROP above STALL_ROP)."""
+    rows = []
+    stalled = (df["status"] == "ok") & (df["rop"] < STALL_ROP)
+    rows.append(("completed runs stalled in the first hard bed (window ROP < 0.1 mm/s)",
+                 "beyond the thesis", f"{int(stalled.sum())}/{len(df)}: H_0 = "
+                 + ", ".join(f"{h / kN:g}" for h in sorted(set(df.loc[stalled, "H_0"])))
+                 + " kN", "n/a"))
+    d = df[~stalled]
+    for kpi, sign, text in (("hook_load", -1, "the hook-load falls"),
+                            ("t0_mean", 1, "the mean surface torque rises")):
+        shares = [_monotone(g, "inclination_deg", kpi, sign)
+                  for _, g in d.groupby(["model", "H_0", "rpm"])]
+        s = float(np.nanmean(shares))
+        rows.append((f"{text} with the inclination (0, 30, 60, 90 deg)", "beyond the thesis",
+                     f"{s:.0%} of the steps", _verdict(s >= 0.9)))
+    for layer in ("soft", "hard"):
+        for kpi in ("rop", "efficiency"):
+            r, n, m = _pairs(d, ["inclination_deg", "H_0", "rpm"], f"{kpi}_{layer}")
+            r = r.dropna()
+            rows.append((f"AST/BM {kpi} in the {layer} beds", "beyond the thesis",
+                         f"higher in {_share((r > 1).to_numpy()):.0%} of {len(r)} valid pairs; "
+                         f"median x{r.median():.2f} (x{r.min():.2f}-x{r.max():.2f})"
+                         if len(r) else "no valid pair", _verdict(None)))
+    slower = (d["rop_hard"] < d["rop_soft"])[d["valid"] & d["rop_hard"].notna()]
+    rows.append(("the hard beds drill slower than the soft ones", "beyond the thesis",
+                 f"in {_share(slower.to_numpy()):.0%} of {len(slower)} valid runs", "n/a"))
+    return rows
+
+
+LAYER_TABLE = (("rop", "ROP soft / hard [mm/s]", 1e3, ".2f"),
+               ("efficiency", "efficiency soft / hard", 1.0, ".3f"),
+               ("t0_mean", "mean T_0 soft / hard [kN m]", 1e-3, ".1f"))
+
+
+def layer_table_lines(df) -> list[str]:
+    """A Markdown table of the per-layer KPIs (drillcosim.analysis.layer_kpis) of every
+    run, by operating point, inclination and model; hook-load and validity beside them."""
+    head = ["H_0 [kN]", "rpm", "inclination [deg]", "model"] + [h for _, h, _, _ in LAYER_TABLE]
+    lines = ["| " + " | ".join(head + ["hook-load [kN]", "valid"]) + " |",
+             "|" + "---|" * (len(head) + 2)]
+    for _, r in df.sort_values(["H_0", "rpm", "inclination_deg", "model"]).iterrows():
+        cells = [f"{r['H_0'] / kN:g}", f"{r['rpm']:g}", f"{r['inclination_deg']:g}", r["model"]]
+        cells += [f"{r[kpi + '_soft'] * f:{fmt}} / {r[kpi + '_hard'] * f:{fmt}}"
+                  for kpi, _, f, fmt in LAYER_TABLE]
+        cells += [f"{r['hook_load'] / kN:.1f}", "yes" if r["valid"] else "no"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 CLAIMS = {"ch2_operating": _ch2_operating, "ch2_tool_design": _ch2_tool_design,
           "ch4_layers": _ch4_layers, "ch5_operating": _ch5_operating,
           "ch5_tuning": _ch5_tuning, "ch5_robustness": _ch5_robustness,
-          "rig_control": _rig_control, "rig_stick_slip": _rig_control}
+          "rig_control": _rig_control, "rig_stick_slip": _rig_control,
+          "deviated_layered": _deviated_layered}
 
 
 def study_section(store_path, report_dir: Path) -> str:
@@ -309,6 +366,9 @@ def study_section(store_path, report_dir: Path) -> str:
         lines.append("")
     elif spec.name in CLAIMS:
         lines += ["The study is incomplete: the comparison needs every grid point.", ""]
+    if "rop_soft" in df and "inclination_deg" in df:
+        lines += ["Per layer type (complete beds in the window; NaN: none):", ""]
+        lines += layer_table_lines(df) + [""]
     for f in figs:
         lines.append(f"![{f.stem}]({os.path.relpath(f, report_dir)})")
     lines.append("")

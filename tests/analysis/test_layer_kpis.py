@@ -119,3 +119,22 @@ def test_monolithic_run_bed_rop_times_time_is_thickness():
 def test_homogeneous_rock_is_refused():
     with pytest.raises(ParameterError, match="bitrock.layers holds 1 distinct rocks"):
         type_kpis(None, chapter5().bitrock, 0.0, 0.0)
+
+
+def test_study_row_holds_the_layer_kpis():
+    """A chapter-5 study run through the interbedded formation stores type_kpis' values
+    (the runner's path), the same numbers as computed from the solver's record directly."""
+    from drillcosim.analysis.layer_kpis import TYPE_KPI_NAMES
+    from drillcosim.studies.runner import execute
+    from drillcosim.studies.spec import parse_spec
+
+    spec = parse_spec(dict(name="layers", family="chapter5", kpis=["rop", *TYPE_KPI_NAMES],
+                           fixed={"interbedded": True, "model": "BM", "H_0": 39.6e3,
+                                  "rpm": 120.0},
+                           run={"t_end": 30.0, "t_start": 10.0}))
+    row = execute(spec.tasks()[0])[0]
+    s = spec.tasks()[0].system
+    want = type_kpis(simulate(initial_model(s), 30.0), s.bitrock, 10.0, s.rig.H_0)
+    assert row["beds_soft"] >= 1 and row["beds_hard"] >= 1
+    for name in TYPE_KPI_NAMES:
+        assert row[name] == want[name], name
