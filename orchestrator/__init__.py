@@ -16,6 +16,9 @@ The public API (every name is imported on first use, so ``import drillcosim`` is
     print(run.status, run.verdict)
     record = dc.read_results("results/ast")
     kpis = dc.run_kpis(record, system.bitrock.bit.a, t_start=5.0)
+    layered = dc.chapter5(interbedded=True, H_0=39.6e3, rpm=120.0)   # Table 4.1 beds
+    per_layer = dc.type_kpis(dc.simulate_chapter5(layered, 30.0), layered.bitrock, 10.0,
+                             hook_load=layered.rig.H_0)               # KPIs per rock type
     dc.run_study(dc.resolve_spec("ch5_operating"), "results/studies/ch5_operating")
 
 Results are :class:`RunResult` (time, values by "component.variable", status, verdict,
@@ -36,6 +39,7 @@ _LAZY = {
     "write_system_file": "drillcosim.systems.chapter5",
     "run_kpis": "drillcosim.analysis.operating_point",
     "cycle_kpis": "drillcosim.analysis.lumped_kpis",
+    "type_kpis": "drillcosim.analysis.layer_kpis", "layer_table": "drillcosim.analysis.layer_kpis",
     "run_study": "drillcosim.studies.runner", "resolve_spec": "drillcosim.studies.builtin",
     "build_drillstring": "drillcosim.cosim.container",
 }

@@ -111,8 +111,9 @@ BUILTIN = {
         # them, so H_0 < 51.2 kN: 16.9 and 39.6 kN; 56.6 kN (W_b0 = 150.1 kN, the nominal
         # point) stays in the grid to show the stall in the first hard bed; 73.6 kN and
         # above lift the bit off the 150 MPa beds (the steady state C.7 has V_0 <= 0).
-        # Run length: the chapter-5 80 s, KPIs over 40-80 s (RUN_DEFAULTS); 48 runs took
-        # about ten minutes on two workers (README, "Deviated wells").
+        # Run length: the chapter-5 80 s, KPIs over 40-80 s (RUN_DEFAULTS): the 48 runs took
+        # 665 s on two workers of a shared machine (README, "Deviated wells"), within the
+        # ~20 min such a study may take, so neither grid nor run length is cut.
         fixed={"L": 1000.0, "interbedded": True},
         run={"bha": "lumped"},
         kpis=["rop", "doc", "efficiency", "contact_ratio", "mse", "stick_fraction",
