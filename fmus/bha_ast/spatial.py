@@ -327,7 +327,7 @@ def _pair_candidate(kind, regime, gam, G, W_f_max, f_ratio, rho, lam):
     return True, la, lt, d_o, d_c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, lam):
     """All set-valued laws of one step together: wear-flat (2.16-2.17) and discs (2.26).
 

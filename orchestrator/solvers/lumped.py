@@ -109,7 +109,10 @@ LAYER_SUMS = ("time", "V_b", "T_c", "T_f", "W_c", "W_f", "d", "P_f", "Omega_b", 
 # unpacks those holding arrays once per chunk and hands the helpers arrays and scalar
 # records: an array read from a record inside the loop costs a reference count each time,
 # which doubled the step's cost.  The helpers are inlined by numba (inline="always"), so
-# the loop compiles as one body.
+# the loop compiles as one body; an inlined helper still binds each array argument to a
+# variable of its own, with an atomic reference count up and down per call that numba's
+# pruning does not always remove (the record row, 8 arrays, cost 70 ns per row so:
+# bench/bench_lumped_pieces.py), so the loop writes the row itself.
 PipeRecord = namedtuple("PipeRecord", "C_p D W_up H_0 Omega_0")
 """The lumped pipe's constants (lumped_pipe_forces) and the prescribed rig inputs (2.3)."""
 BhaRecord = namedtuple("BhaRecord", "ast alpha R c")
@@ -195,44 +198,6 @@ def _integrate(acc, sums, s, dt, b, n, d_n, law_out, lam, u, V_b_B, Om_b_B):
     sums[9] += dt * W_fT
 
 
-@njit(cache=True, inline="always")
-def _record(rec, r, b, q, u, lam, law_out, dout, pipe_out, sums, td_y):
-    """Row r of the record: CHANNELS at the time t, then the top drive's outputs td_y (empty
-    without one); law_out as delay_law returns it, pipe_out = (t, W_L, T_L, sweeps)."""
-    ib = q.shape[0] - 2
-    rec[0, r] = pipe_out[0]
-    rec[1, r] = q[ib]
-    rec[2, r] = u[ib]
-    rec[3, r] = q[ib + 1]
-    rec[4, r] = u[ib + 1]
-    rec[5, r] = q[0]
-    rec[6, r] = u[0]
-    rec[7, r] = ast_phi_L(b.alpha, q[0], q[1], q[2]) if b.ast else q[1]
-    rec[8, r] = ast_omega_L(b.alpha, u[0], u[1], u[2]) if b.ast else u[1]
-    rec[9, r] = law_out[0]
-    rec[10, r] = law_out[1]
-    rec[11, r] = -lam[0]
-    rec[12, r] = -lam[1]
-    rec[13, r] = law_out[2]
-    rec[14, r] = law_out[3]
-    rec[15, r] = lam[2]
-    rec[16, r] = lam[3]
-    rec[17, r] = lam[4] if b.ast else 0.0
-    rec[18, r] = lam[5] if b.ast else 0.0
-    rec[19, r] = dout[1]
-    rec[20, r] = dout[0]
-    rec[21, r] = dout[2]
-    rec[22, r] = law_out[4]
-    rec[23, r] = law_out[5]
-    rec[24, r] = pipe_out[1]
-    rec[25, r] = pipe_out[2]
-    rec[26, r] = pipe_out[3]
-    for j in range(9):
-        rec[27 + j, r] = sums[1 + j]
-    for j in range(td_y.shape[0]):
-        rec[N_CHANNELS + j, r] = td_y[j]
-
-
 @njit(cache=True)
 def _run(k0, n_steps, dt, stride, pipe, bha, mats, law, delay, td, st, out):
     """Algorithm B.1 in SI units (module docstring) over steps k0 .. k0 + n_steps - 1, a
@@ -241,7 +206,10 @@ def _run(k0, n_steps, dt, stride, pipe, bha, mats, law, delay, td, st, out):
     non-empty td.c) each step starts with one step of its controller loaded by the pipe's
     surface torque of the last step, T_0 = T_L = C_p theta (lumped_pipe_surface), and the
     twist steps with its speed: the co-simulation's order (drillcosim.systems.rig).
-    Returns (status, steps done in the run)."""
+    Every ``stride`` steps it writes a row of the record: CHANNELS at the end of the step,
+    then the top drive's outputs td_y (empty without one); written out here, not in an
+    inlined helper, for the cost of binding its arrays (comment above PipeRecord), which
+    makes this function longer than the others.  Returns (status, steps done in the run)."""
     q, u, lam, H, gam, f, carry = st
     c = bha.c
     Minv, Wc, G = mats
@@ -283,8 +251,38 @@ def _run(k0, n_steps, dt, stride, pipe, bha, mats, law, delay, td, st, out):
             return (PROX_FAILED if not ok else NON_FINITE), s
         _integrate(acc, carry, s, dt, bha, n, d_n, law_out, lam, u, V_b_B, Om_b_B)
         if (s + 1) % stride == 0:
-            _record(rec, (s + 1) // stride, bha, q, u, lam, law_out, dout,
-                    ((s + 1) * dt, W_L, T_L, sweeps), carry, td_y)
+            r = (s + 1) // stride
+            rec[0, r] = (s + 1) * dt
+            rec[1, r] = q[ib]
+            rec[2, r] = u[ib]
+            rec[3, r] = q[ib + 1]
+            rec[4, r] = u[ib + 1]
+            rec[5, r] = q[0]
+            rec[6, r] = u[0]
+            rec[7, r] = ast_phi_L(bha.alpha, q[0], q[1], q[2]) if bha.ast else q[1]
+            rec[8, r] = ast_omega_L(bha.alpha, u[0], u[1], u[2]) if bha.ast else u[1]
+            rec[9, r] = law_out[0]
+            rec[10, r] = law_out[1]
+            rec[11, r] = -lam[0]
+            rec[12, r] = -lam[1]
+            rec[13, r] = law_out[2]
+            rec[14, r] = law_out[3]
+            rec[15, r] = lam[2]
+            rec[16, r] = lam[3]
+            rec[17, r] = lam[4] if bha.ast else 0.0
+            rec[18, r] = lam[5] if bha.ast else 0.0
+            rec[19, r] = dout[1]
+            rec[20, r] = dout[0]
+            rec[21, r] = dout[2]
+            rec[22, r] = law_out[4]
+            rec[23, r] = law_out[5]
+            rec[24, r] = W_L
+            rec[25, r] = T_L
+            rec[26, r] = sweeps
+            for j in range(9):
+                rec[27 + j, r] = carry[1 + j]
+            for j in range(td_y.shape[0]):
+                rec[N_CHANNELS + j, r] = td_y[j]
     carry[0] = theta
     return OK, k0 + n_steps
 
