@@ -138,10 +138,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_commands(sub, common) -> None:
-    """The sub-commands and their options (each with ``--debug``)."""
+    """The sub-commands and their options (each with ``--debug``, the ``common`` parent):
+    those that build or run one system, then those of the studies."""
     def add(group, name, text):
         return group.add_parser(name, help=text, parents=[common])
 
+    _add_system_commands(sub, add)
+    _add_study_commands(sub, add, common)
+
+
+def _add_system_commands(sub, add) -> None:
+    """demo, fmus build, ssp export, run, es-diagram; ``add(group, name, help)`` makes a
+    sub-parser."""
     p = add(sub, "demo", "the main job on embedded defaults: BM and AST at the "
                        "chapter-5 nominal point from the FMUs, KPI table and plots")
     p.add_argument("--out", default="results/demo", help="output folder")
@@ -183,6 +191,9 @@ def _add_commands(sub, common) -> None:
     p.add_argument("--out", default="results/es_diagram", help="output folder")
     p.set_defaults(func=_cmd_es_diagram)
 
+
+def _add_study_commands(sub, add, common) -> None:
+    """study, calibrate, plot, report (``add`` as in :func:`_add_system_commands`)."""
     p = sub.add_parser("study", parents=[common],
                        help="run a parameter study (built-in name or TOML spec) on Dask; "
                        "resumes from its store",
