@@ -23,7 +23,7 @@ from .params import BHAParams
 from .slave import CONTRACT_INPUTS, CONTRACT_OUTPUTS
 from .spatial import disc_radii
 from .stabilizer_params import StabilizerParams
-from .stepper import BHAStepError, BHAStepper
+from .stepper import BHAOptions, BHAStepError, BHAStepper
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from ..common.validation import check_range
@@ -60,9 +60,9 @@ class LumpedBHAComponent:
             Omega_b=params["Omega_init"],
             U_L=params["U_L_init"] if ast else None, V_L=params["V_L_init"] if ast else None,
             W_f=params["W_f_init"], T_f=params["T_f_init"],
-            weights=(W_as, params["W_bs"]),
-            stabilizer=(st.R, *disc_radii(p.model, st, p.g)),
-            lam_T=tuple(params[f"lambda_T_{k}_init"] for k in ("a", "t", "ba", "bt")))
+            options=BHAOptions(
+                weights=(W_as, params["W_bs"]), stabilizer=(st.R, *disc_radii(p.model, st, p.g)),
+                lam_T=tuple(params[f"lambda_T_{k}_init"] for k in ("a", "t", "ba", "bt"))))
         self.y = self.bha.y   # the stepper's output vector is the component's
         self.state_fields = self.bha.state_fields()
         warm_up(self, self.dt, np.zeros(len(self.inputs)))

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from .params import BHAParams
-from .stepper import BHAStepError, BHAStepper
+from .stepper import BHAOptions, BHAStepError, BHAStepper
 from ..common.fmi import DefaultExperiment, SteppedSlave, Var, build_params, parameter_vars
 from ..common.substeps import Substeps, warm_up
 from ..common.validation import check_choice, check_range
@@ -83,7 +83,8 @@ class BHAComponent:
         self.bha = BHAStepper(p, V_b=V, V_L=V, Omega_b=params["Omega_init"],
                               U_L=params["U_L_init"] if p.model == "AST" else 0.0,
                               W_f=params["W_f_init"], T_f=params["T_f_init"],
-                              wave=(self.Z_a, self.Z_t) if self.wave else None)
+                              options=BHAOptions(wave=(self.Z_a, self.Z_t) if self.wave
+                                                 else None))
         # the stepper's output vector up to prox_iter is the component's
         self.y = self.bha.y[:len(self.outputs)]
         self.state_fields = self.bha.state_fields()

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,15 +16,28 @@ class BHAStepError(RuntimeError):
     """A BHA step failed (prox not converged, non-finite input or state); the state is kept."""
 
 
+@dataclass(frozen=True)
+class BHAOptions:
+    """What a :class:`BHAStepper` couples to besides its parameters and initial state.
+
+    ``weights`` (W_a, W_b): the weights the BHA carries itself (None: all its gravity
+    loads, as in chapter 5); ``stabilizer`` (R, rho_1, rho_2): the stabilizer friction
+    (2.18-2.26) with its radius and disc radii (None: off), ``lam_T`` its initial forces;
+    ``wave`` (Z_a, Z_t): the pipe's transmission line closed at every step
+    (:func:`moreau.bha_steps`; None: W_L, T_L are inputs)."""
+
+    weights: tuple[float, float] | None = None
+    stabilizer: tuple[float, float, float] | None = None
+    lam_T: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    wave: tuple[float, float] | None = None
+
+
 class BHAStepper:
     """Lumped BHA, BM (5.18 / 2.3) or AST (5.22-5.24 / 2.5) as chosen by ``params.model``.
 
     ``step(dt, W_L, T_L, W_c, T_c, W_f_max, f_ratio)`` advances one Moreau-midpoint step
-    with the inputs held over it (:mod:`drillcosim.fmus.bha_ast.moreau`).  ``weights``
-    (W_a, W_b) are the weights the BHA carries itself (default: all its gravity loads, as
-    in chapter 5); ``stabilizer`` (R, rho_1, rho_2) switches on the stabilizer friction
-    (2.18-2.26) with its radius and disc radii, ``lam_T`` its initial forces; ``wave``
-    (Z_a, Z_t) closes the pipe's transmission line at every step (:func:`moreau.bha_steps`).
+    with the inputs held over it (:mod:`drillcosim.fmus.bha_ast.moreau`); ``options``
+    (:class:`BHAOptions`) sets the weights, the stabilizer and the wave coupling.
     The initial state is given in physical variables; for BM U_L = U_b, V_L = V_b (5.19),
     for AST Phi_L and Omega_L follow from the spline constraint (5.24), (5.46).  W_f, T_f
     start the first contact solve (e.g. the steady state's W_f0, T_f0).  Time is
@@ -36,10 +50,7 @@ class BHAStepper:
     def __init__(self, params: BHAParams, *, U_b: float = 0.0, Phi_b: float = 0.0,
                  V_b: float = 0.0, Omega_b: float = 0.0, U_L: float | None = None,
                  V_L: float | None = None, W_f: float = 0.0, T_f: float = 0.0,
-                 t0: float = 0.0, weights: tuple[float, float] | None = None,
-                 stabilizer: tuple[float, float, float] | None = None,
-                 lam_T: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0),
-                 wave: tuple[float, float] | None = None):
+                 t0: float = 0.0, options: BHAOptions = BHAOptions()):
         self.params = p = params
         self.ast = p.model == "AST"
         U_L = U_b if U_L is None else U_L
@@ -54,10 +65,11 @@ class BHAStepper:
             self.q = np.array([U_b, Phi_b], dtype=float)
             self.u = np.array([V_b, Omega_b], dtype=float)
         n_discs = 2 if self.ast else 1
-        self.lam = np.array([-W_f, -T_f, *lam_T[:2 * n_discs]], dtype=float)
-        W_a, W_b = (tuple(p.gravity_loads) + (0.0,))[:2] if weights is None else weights
-        R, *rho = (0.0, 0.0, 0.0) if stabilizer is None else stabilizer
-        self.c = moreau.bha_constants(p, W_a, W_b, tuple(rho), wave)
+        o = options
+        self.lam = np.array([-W_f, -T_f, *o.lam_T[:2 * n_discs]], dtype=float)
+        W_a, W_b = (tuple(p.gravity_loads) + (0.0,))[:2] if o.weights is None else o.weights
+        R, *rho = (0.0, 0.0, 0.0) if o.stabilizer is None else o.stabilizer
+        self.c = moreau.bha_constants(p, W_a, W_b, tuple(rho), o.wave)
         self.Minv, self.Wc, self.G = self.K = moreau.bha_matrices(p, R, 1.0)
         self._G_dt = 1.0
         self._work = (np.empty(self.lam.shape[0]), np.empty(self.q.shape[0]))   # gam, H
