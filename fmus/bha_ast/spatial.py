@@ -231,6 +231,76 @@ def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
 
 
 @njit(cache=True, inline="always")
+def _pair_bound(regime, W_f_max, f_ratio):
+    """(c, sig, r0, r1, h) of a slow regime (:func:`_pair_candidate`): the bit velocity c
+    the wear-flat holds at zero and the bound r0 lambda_a + r1 lambda_t = h of its other
+    component, belonging to a sliding velocity of sign sig."""
+    ax = regime // 3
+    tor = regime - 3 * ax
+    if ax == 2:                 # V_b = 0; lambda_t = sig f_ratio lambda_a, Omega_b of sign sig
+        sig = 1.0 if tor == 2 else -1.0
+        return 0, sig, -sig * f_ratio, 1.0, 0.0
+    return 1, 1.0, 1.0, 0.0, -W_f_max   # Omega_b = 0; lambda_a = -W_f_max, V_b > 0
+
+
+@njit(cache=True, inline="always")
+def _pair_corner(c, sig, gam, G, W_f_max, f_ratio, rho, lam):
+    """Kind 2 of :func:`_pair_candidate`: the wear-flat at the corner of its set (2.11,
+    2.13) next to the iterate, the bit's disc solved exactly against it, the other discs
+    held.  Returns (lambda_a, lambda_t, lambda_d0, lambda_d1)."""
+    o = lam.shape[0] - 2
+    if c == 0:
+        la = -W_f_max if lam[0] < -0.5 * W_f_max else 0.0
+        lt = sig * f_ratio * la
+    else:
+        la = -W_f_max
+        lt = f_ratio * W_f_max if lam[1] > 0.0 else -f_ratio * W_f_max
+    v0 = gam[o] + G[o, 0] * la + G[o, 1] * lt
+    v1 = gam[o + 1] + G[o + 1, 0] * la + G[o + 1, 1] * lt
+    for j in range(2, o):
+        v0 += G[o, j] * lam[j]
+        v1 += G[o + 1, j] * lam[j]
+    d0, d1, _ = disc_contact(v0, v1, G[o, o], G[o, o + 1], G[o + 1, o + 1], rho)
+    return la, lt, d0, d1
+
+
+@njit(cache=True, inline="always")
+def _pair_on_circle(c, bound, b0, b1, G, rho, lam):
+    """Kind 1 of :func:`_pair_candidate`: V_b = Omega_b = 0 (rows 0, 1 of gamma = 0, the
+    bit velocities b0, b1 without the pair's forces) and the bound (r0, r1, h) give
+    [lambda_a, lambda_t, lambda_d_o] affine in the disc's component lambda_d_c along the
+    held velocity (Cramer); |lambda_d| = rho is then a quadratic in lambda_d_c, of which
+    the root next to the iterate is taken.  Returns (ok, la, lt, d_c, d_o)."""
+    r0, r1, h = bound
+    o = lam.shape[0] - 2
+    jc = o + c                  # the disc's component along the held velocity
+    jo = o + 1 - c
+    det = _det3(G[0, 0], G[0, 1], G[0, jo], G[1, 0], G[1, 1], G[1, jo], r0, r1, 0.0)
+    if det == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0
+    f0, f1 = -b0, -b1           # right-hand side at d_c = 0, then its d_c coefficient
+    g0, g1 = -G[0, jc], -G[1, jc]
+    p0 = _det3(f0, G[0, 1], G[0, jo], f1, G[1, 1], G[1, jo], h, r1, 0.0) / det
+    p1 = _det3(G[0, 0], f0, G[0, jo], G[1, 0], f1, G[1, jo], r0, h, 0.0) / det
+    p2 = _det3(G[0, 0], G[0, 1], f0, G[1, 0], G[1, 1], f1, r0, r1, h) / det
+    q0 = _det3(g0, G[0, 1], G[0, jo], g1, G[1, 1], G[1, jo], 0.0, r1, 0.0) / det
+    q1 = _det3(G[0, 0], g0, G[0, jo], G[1, 0], g1, G[1, jo], r0, 0.0, 0.0) / det
+    q2 = _det3(G[0, 0], G[0, 1], g0, G[1, 0], G[1, 1], g1, r0, r1, 0.0) / det
+    # d_c^2 + (p2 + q2 d_c)^2 = rho^2
+    A = 1.0 + q2 * q2
+    B = p2 * q2
+    C = p2 * p2 - rho * rho
+    disc = B * B - A * C
+    if disc < 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0
+    s = -(B + math.copysign(math.sqrt(disc), B))   # roots s / A and C / s
+    d_c = s / A
+    if s != 0.0 and abs(C / s - lam[jc]) < abs(d_c - lam[jc]):
+        d_c = C / s
+    return True, p0 + q0 * d_c, p1 + q1 * d_c, d_c, p2 + q2 * d_c
+
+
+@njit(cache=True, inline="always")
 def _pair_candidate(kind, regime, gam, G, W_f_max, f_ratio, rho, lam):
     """The wear-flat and the bit's disc solved together in a slow regime
     (:func:`_slow_pair_regime`), the other discs held: (ok, lambda_a, lambda_t, lambda_d0,
@@ -239,56 +309,36 @@ def _pair_candidate(kind, regime, gam, G, W_f_max, f_ratio, rho, lam):
     In the regime the wear-flat holds the bit velocity c at zero (0 = V_b for axial stick,
     1 = Omega_b for torsional stick) and sits on the bound r0 lambda_a + r1 lambda_t = h of
     its other component (lambda_t = sig f_ratio lambda_a, or lambda_a = -W_f_max), which
-    belongs to a sliding velocity of sign sig.  The sweeps tend to one of three states:
+    belongs to a sliding velocity of sign sig (:func:`_pair_bound`).  The sweeps tend to
+    one of three states:
 
     - kind 0, sliding: the disc slides along that component only, so lambda_d = -sig rho
       there and 0 along c (2.25); gamma_c = 0 and the bound are two linear equations for
       lambda_a, lambda_t.
     - kind 1, stuck on the circle: V_b = Omega_b = 0 and the bound are three linear
       equations, affine in lambda_d[c]; |lambda_d| = rho is then a quadratic in
-      lambda_d[c], of which the root next to the current iterate is taken.
+      lambda_d[c], of which the root next to the current iterate is taken
+      (:func:`_pair_on_circle`).
     - kind 2, the held component reaches its bound too: the wear-flat at the corner of its
       set (2.11, 2.13) next to the iterate, the disc solved exactly against it
-      (:func:`disc_contact`).
+      (:func:`_pair_corner`).
 
     ok is False when the equations have no solution.  The caller keeps the candidate only
     if a sweep leaves it in place (then it is the fixed point the sweeps tend to).
     """
     o = lam.shape[0] - 2
-    ax = regime // 3
-    tor = regime - 3 * ax
-    if ax == 2:                 # V_b = 0; lambda_t = sig f_ratio lambda_a, Omega_b of sign sig
-        c = 0
-        sig = 1.0 if tor == 2 else -1.0
-        r0, r1, h = -sig * f_ratio, 1.0, 0.0
-    else:                       # Omega_b = 0; lambda_a = -W_f_max, V_b > 0
-        c = 1
-        sig = 1.0
-        r0, r1, h = 1.0, 0.0, -W_f_max
+    c, sig, r0, r1, h = _pair_bound(regime, W_f_max, f_ratio)
     if kind == 2:
-        if c == 0:
-            la = -W_f_max if lam[0] < -0.5 * W_f_max else 0.0
-            lt = sig * f_ratio * la
-        else:
-            la = -W_f_max
-            lt = f_ratio * W_f_max if lam[1] > 0.0 else -f_ratio * W_f_max
-        v0 = gam[o] + G[o, 0] * la + G[o, 1] * lt
-        v1 = gam[o + 1] + G[o + 1, 0] * la + G[o + 1, 1] * lt
-        for j in range(2, o):
-            v0 += G[o, j] * lam[j]
-            v1 += G[o + 1, j] * lam[j]
-        d0, d1, _ = disc_contact(v0, v1, G[o, o], G[o, o + 1], G[o + 1, o + 1], rho)
+        la, lt, d0, d1 = _pair_corner(c, sig, gam, G, W_f_max, f_ratio, rho, lam)
         return True, la, lt, d0, d1
     b0 = gam[0]                 # bit velocities without the pair's forces (2.3 / 2.5)
     b1 = gam[1]
     for j in range(2, o):
         b0 += G[0, j] * lam[j]
         b1 += G[1, j] * lam[j]
-    jc = o + c                  # the disc's component along the held velocity
-    jo = o + 1 - c
     if kind == 0:
         d_o = -sig * rho
-        rhs = -((b0 if c == 0 else b1) + G[c, jo] * d_o)
+        rhs = -((b0 if c == 0 else b1) + G[c, o + 1 - c] * d_o)
         det = G[c, 0] * r1 - G[c, 1] * r0
         if det == 0.0:
             return False, 0.0, 0.0, 0.0, 0.0
@@ -296,32 +346,9 @@ def _pair_candidate(kind, regime, gam, G, W_f_max, f_ratio, rho, lam):
         lt = (G[c, 0] * h - r0 * rhs) / det
         d_c = 0.0
     else:
-        # [la, lt, d_o] = p + q d_c from rows 0, 1 of gamma = 0 and the bound (Cramer)
-        det = _det3(G[0, 0], G[0, 1], G[0, jo], G[1, 0], G[1, 1], G[1, jo], r0, r1, 0.0)
-        if det == 0.0:
+        found, la, lt, d_c, d_o = _pair_on_circle(c, (r0, r1, h), b0, b1, G, rho, lam)
+        if not found:
             return False, 0.0, 0.0, 0.0, 0.0
-        f0, f1 = -b0, -b1       # right-hand side at d_c = 0, then its d_c coefficient
-        g0, g1 = -G[0, jc], -G[1, jc]
-        p0 = _det3(f0, G[0, 1], G[0, jo], f1, G[1, 1], G[1, jo], h, r1, 0.0) / det
-        p1 = _det3(G[0, 0], f0, G[0, jo], G[1, 0], f1, G[1, jo], r0, h, 0.0) / det
-        p2 = _det3(G[0, 0], G[0, 1], f0, G[1, 0], G[1, 1], f1, r0, r1, h) / det
-        q0 = _det3(g0, G[0, 1], G[0, jo], g1, G[1, 1], G[1, jo], 0.0, r1, 0.0) / det
-        q1 = _det3(G[0, 0], g0, G[0, jo], G[1, 0], g1, G[1, jo], r0, 0.0, 0.0) / det
-        q2 = _det3(G[0, 0], G[0, 1], g0, G[1, 0], G[1, 1], g1, r0, r1, 0.0) / det
-        # d_c^2 + (p2 + q2 d_c)^2 = rho^2
-        A = 1.0 + q2 * q2
-        B = p2 * q2
-        C = p2 * p2 - rho * rho
-        disc = B * B - A * C
-        if disc < 0.0:
-            return False, 0.0, 0.0, 0.0, 0.0
-        s = -(B + math.copysign(math.sqrt(disc), B))   # roots s / A and C / s
-        d_c = s / A
-        if s != 0.0 and abs(C / s - lam[jc]) < abs(d_c - lam[jc]):
-            d_c = C / s
-        la = p0 + q0 * d_c
-        lt = p1 + q1 * d_c
-        d_o = p2 + q2 * d_c
     if c == 0:
         return True, la, lt, d_c, d_o
     return True, la, lt, d_o, d_c
