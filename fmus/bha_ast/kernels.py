@@ -192,17 +192,22 @@ def ast_phi_L(alpha, U_L, U_b, Phi_b):
 
 
 @njit(cache=True)
-def ast_forces(alpha, K_b, D_b, D_phi_a, D_phi_b, W_a, W_b, W_L, T_L, W_c, T_c, s, V_L, V_b,
-               Omega_b):
-    """Generalized forces H(q^M, u^B) of the AST model, eqs. (5.22b) / (2.5) / (4.38b).
+def ast_forces(k, inputs, x):
+    """Generalized forces H(q^M, u^B) of the AST model, eqs. (5.22b) / (2.5) / (4.38b), with
+    the constants k = (alpha, K_b, D_b, D_phi_a, D_phi_b, W_a, W_b), the inputs
+    (W_L, T_L, W_c, T_c) and the state x = (s, V_L, V_b, Omega_b), s = U_L - U_b (tuples of
+    scalars: arrays would cost the caller a reference count each per step).
 
-    F_s = K_b s + D_b (V_L - V_b) is the spring-damper force at the compression s = U_L - U_b
+    F_s = K_b s + D_b (V_L - V_b) is the spring-damper force at the compression s
     and T_a = T_L - D_phi_a Omega_L the torque on the upper section, Omega_L from (5.46):
     H = [-F_s + W_L + W_a + T_a/alpha, F_s + W_b - W_c - T_a/alpha, T_a - T_c - D_phi_b Omega_b].
     W_a, W_b: weights of the sections above / below the tool that the BHA carries itself
     (chapter 5: M_a g, M_b g; under the lumped pipe of chapters 2/4 the upper weight is in
     W_L and W_a = 0; docs/architecture.md, "Interface convention").
     """
+    alpha, K_b, D_b, D_phi_a, D_phi_b, W_a, W_b = k
+    W_L, T_L, W_c, T_c = inputs
+    s, V_L, V_b, Omega_b = x
     F_s = K_b * s + D_b * (V_L - V_b)
     T_a = T_L - D_phi_a * ast_omega_L(alpha, V_L, V_b, Omega_b)
     return (-F_s + W_L + W_a + T_a / alpha, F_s + W_b - W_c - T_a / alpha,

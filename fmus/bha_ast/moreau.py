@@ -87,6 +87,13 @@ def bha_matrices(p, R: float, dt: float):
     return Minv, Wc, G
 
 
+@njit(cache=True)
+def ast_constants(c):
+    """The AST's constants in c as :func:`drillcosim.fmus.bha_ast.kernels.ast_forces` takes
+    them: (alpha, K_b, D_b, D_phi_a, D_phi_b, W_a, W_b)."""
+    return c[ALPHA], c[K_B], c[D_B], c[D_PHI_A], c[D_PHI_B], c[W_A], c[W_B]
+
+
 @njit(cache=True, inline="always")
 def add_impulse(dt, Minv, F, u):
     """u <- u + dt M^-1 F for 2 or 3 coordinates, the sums in the order of the matrix
@@ -156,8 +163,8 @@ def ast_step(dt, c, Minv, G, f, q, u, lam):
     q[0] += h * u[0]
     q[1] += h * u[1]
     q[2] += h * u[2]
-    H0, H1, H2 = ast_forces(c[ALPHA], c[K_B], c[D_B], c[D_PHI_A], c[D_PHI_B], c[W_A], c[W_B],
-                            f[0], f[1], f[2], f[3], q[0] - q[1], u[0], u[1], u[2])
+    H0, H1, H2 = ast_forces(ast_constants(c), (f[0], f[1], f[2], f[3]),
+                            (q[0] - q[1], u[0], u[1], u[2]))
     v0 = u[0] + dt * (Minv[0, 0] * H0 + Minv[0, 1] * H1 + Minv[0, 2] * H2)
     v1 = u[1] + dt * (Minv[1, 0] * H0 + Minv[1, 1] * H1 + Minv[1, 2] * H2)
     v2 = u[2] + dt * (Minv[2, 0] * H0 + Minv[2, 1] * H1 + Minv[2, 2] * H2)
@@ -198,9 +205,8 @@ def disc_step(dt, c, Minv, Wc, G, f, q, u, lam, gam, H):
         H[0] = f[0] + c[W_A] - f[2]
         H[1] = f[1] - f[3] - c[D_PHI] * u[1]
     else:
-        H[0], H[1], H[2] = ast_forces(c[ALPHA], c[K_B], c[D_B], c[D_PHI_A], c[D_PHI_B], c[W_A],
-                                      c[W_B], f[0], f[1], f[2], f[3], q[0] - q[1], u[0], u[1],
-                                      u[2])
+        H[0], H[1], H[2] = ast_forces(ast_constants(c), (f[0], f[1], f[2], f[3]),
+                                      (q[0] - q[1], u[0], u[1], u[2]))
     add_impulse(dt, Minv, H, u)
     sweeps, n_iter, ok = contact_update(dt, c, Minv, Wc, G, f[4], f[5], u, lam, gam, H)
     for i in range(nq):
