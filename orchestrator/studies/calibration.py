@@ -10,6 +10,11 @@ Every candidate with a Courant number below 1 has its grid-converged twin (the s
 physics at Courant ~1) in the design, so a result that only numerical diffusion gives is
 reported beside the one without it.
 
+Size (budget: under 45 min on two cores shared with other jobs): 23 coarse candidates
+(the cost of 24: one runs twice as long) and at most 18 fine ones (10 variants and,
+for a best below Courant 1, 8 twins), 348 runs per candidate (60 operating, 144 tuning,
+144 robustness), so at most 41 candidates, 14 268 runs.
+
 ``ROOT/ranking.csv`` (holds / fails / not measurable per candidate), ``ROOT/scores.csv``
 (the verdict of every statement per candidate) and ``ROOT/calibration.md`` are written
 at the end; all runs stay in the stores.
@@ -38,12 +43,17 @@ FREE = {
                "of a coarse grid damps the regenerative effect",
     "t_end": "run length: the thesis plots steady-state windows without saying how long it ran",
     "t_start": "start of the averaging window of (5.47)-(5.49): not printed",
+    "dV_b": "initial perturbation: the runs start from the steady state of Appendix C.1 plus "
+            "an axial velocity dV_b [m/s] on the BHA (solvers.chapter5.initial_model); the "
+            "thesis prints no initial condition for its runs.  The limit cycle of an "
+            "unstable steady state should not depend on it, a bistable point's may",
 }
 
 DEFAULTS = {"courant": 1.0, "pipe.k_a": 0.5, "pipe.k_t": 0.5, "rock.mu": 1.0,
             "bitrock.bit.b": 0.0222, "bitrock.bit.profile": "parabolic",
-            "t_end": 80.0, "t_start": 40.0}
-"""Today's chapter-5 values (presets.chapter5, RUN_DEFAULTS): the coarse design's centre."""
+            "t_end": 80.0, "t_start": 40.0, "dV_b": 1e-4}
+"""Today's chapter-5 values (presets.chapter5, RUN_DEFAULTS, the dV_b of
+solvers.chapter5.initial_model): the coarse design's centre."""
 
 GRIDS = {"operating": "ch5_operating", "tuning": "ch5_tuning", "robustness": "ch5_robustness"}
 
@@ -61,7 +71,7 @@ REDUCED = {
 def name(values: dict) -> str:
     """A candidate's folder name: its values that differ from DEFAULTS (or "defaults")."""
     short = {"courant": "C", "pipe.k_a": "ka", "pipe.k_t": "kt", "rock.mu": "mu",
-             "bitrock.bit.b": "b", "bitrock.bit.profile": "", "t_end": "T", "t_start": "T0"}
+             "bitrock.bit.b": "b", "bitrock.bit.profile": "", "t_end": "T", "t_start": "T0", "dV_b": "dV"}
     parts = [f"{short[k]}{v:g}" if isinstance(v, float) else f"{v}"
              for k, v in values.items() if values[k] != DEFAULTS[k]]
     return "_".join(parts) or "defaults"
@@ -69,10 +79,10 @@ def name(values: dict) -> str:
 
 def candidate(**changes) -> dict:
     """DEFAULTS with ``changes`` (keyword names: courant, k_a, k_t, mu, b, profile, t_end,
-    t_start), checked against FREE."""
+    t_start, dV_b), checked against FREE."""
     keys = {"courant": "courant", "k_a": "pipe.k_a", "k_t": "pipe.k_t", "mu": "rock.mu",
             "b": "bitrock.bit.b", "profile": "bitrock.bit.profile", "t_end": "t_end",
-            "t_start": "t_start"}
+            "t_start": "t_start", "dV_b": "dV_b"}
     from drillcosim.fmus.common.validation import check_choice
     out = dict(DEFAULTS)
     for k, v in changes.items():
@@ -81,26 +91,33 @@ def candidate(**changes) -> dict:
 
 
 def coarse_candidates() -> list[dict]:
-    """The coarse design (42 candidates).
+    """The coarse design (24 candidates, the cost of 25: one runs twice as long).
 
-    Courant 1 / 0.24 / 0.12 / 0.06 (n_theta = 166 / 40 / 20 / 10 at 60 rpm) crossed with
-    k_a = k_t in {0.2, 0.5, 1.0} 1/s and mu in {0.6, 1.0} (the range of the first scan);
-    k_a != k_t, the bit height (11.1, 44.4 and 222 mm), the linear profile and a doubled run
-    length each at Courant 1 and 0.12, one at a time from the defaults.
+    Courant 1 / 0.06 (n_theta = 166 / 10 at 60 rpm) crossed with k_a = k_t in
+    {0.2, 0.5, 1.0} 1/s and mu in {0.6, 1.0} (the range of the first scan); one at a time
+    from the defaults at Courant 1: k_a != k_t (0.5 / 2 and 2 / 0.5 1/s), the bit height
+    (11.1, 44.4 and 222 mm), the linear profile, a doubled run length and the initial
+    perturbation dV_b = 1e-3, 1e-2 and -1e-3 m/s; dV_b = 1e-2 m/s at Courant 0.06 too (its
+    twin is the Courant-1 one).
+
+    Left out of the earlier 42-candidate design to fit the time budget (45 min on two
+    shared cores), as dominated in its ranking: Courant 0.24 and 0.12 (neither the most
+    statements, which came at 0.06, nor the grid-converged answer, at 1; the fine stage
+    still varies the best one's Courant number x0.7 and x1.4), and k_a / k_t = 0.2 / 1.0
+    and 1.0 / 0.2 (below k_a = 2, the best at Courant 1).
     """
     out = [candidate(courant=c, k_a=k, k_t=k, mu=mu)
-           for c in (1.0, 0.24, 0.12, 0.06) for k in (0.2, 0.5, 1.0) for mu in (0.6, 1.0)]
-    for c in (1.0, 0.12):
-        out += [candidate(courant=c, k_a=0.2, k_t=1.0), candidate(courant=c, k_a=1.0, k_t=0.2),
-                candidate(courant=c, k_a=0.5, k_t=2.0), candidate(courant=c, k_a=2.0, k_t=0.5)]
-        out += [candidate(courant=c, b=b) for b in (0.0111, 0.0444, 0.222)]
-        out += [candidate(courant=c, profile="linear"), candidate(courant=c, t_end=160.0, t_start=80.0)]
+           for c in (1.0, 0.06) for k in (0.2, 0.5, 1.0) for mu in (0.6, 1.0)]
+    out += [candidate(k_a=0.5, k_t=2.0), candidate(k_a=2.0, k_t=0.5)]
+    out += [candidate(b=b) for b in (0.0111, 0.0444, 0.222)]
+    out += [candidate(profile="linear"), candidate(t_end=160.0, t_start=80.0)]
+    out += [candidate(dV_b=d) for d in (1e-3, 1e-2, -1e-3)] + [candidate(courant=0.06, dV_b=1e-2)]
     return out
 
 
 def refine(best: dict, dims=("pipe.k_a", "pipe.k_t", "rock.mu", "bitrock.bit.b", "courant")) -> list[dict]:
     """The fine stage: each of ``dims`` of ``best`` times 0.7 and 1.4 (Courant capped at 1,
-    t_end and t_start kept), and the Courant-1 twin of each."""
+    t_end, t_start and dV_b kept), and the Courant-1 twin of each."""
     out = []
     for k in dims:
         for f in (0.7, 1.4):

@@ -108,9 +108,11 @@ def _topdrive(settings: dict) -> dict | None:
 def _chapter5_result(task: RunTask):
     s = task.settings
     topdrive = _topdrive(s)
+    start = {"dV_b": s["dV_b"]} if "dV_b" in s else {}   # absent: the solvers' default
     if task.solver == "monolithic":
         from drillcosim.solvers.chapter5 import initial_model, simulate
-        return simulate(initial_model(task.system, topdrive=topdrive), s["t_end"], s["dt_out"])
+        return simulate(initial_model(task.system, topdrive=topdrive, **start), s["t_end"],
+                        s["dt_out"])
     from drillcosim.systems.chapter5 import OUTPUTS, system_description
     from drillcosim.cosim.master import simulate
     from drillcosim.cosim.system import parse_system
@@ -119,7 +121,7 @@ def _chapter5_result(task: RunTask):
         raise ParameterError("solver = 'cosim' needs the FMU folder (run_study builds it)")
     desc = system_description(task.system, task.fmu_dir, s["t_end"],
                               outputs=OUTPUTS + ("bitrock.bounce_steps",), topdrive=topdrive,
-                              bha=s.get("bha", "ast"))
+                              bha=s.get("bha", "ast"), **start)
     r = simulate(parse_system(desc))
     # the counts the monolithic solver reports: steps in bit bounce (the bit-rock FMU's
     # counter, of its internal steps dt = the pipe's step) and steps ending with the bit

@@ -73,8 +73,13 @@ RUN_DEFAULTS = {
 # kept out of the settings, and so out of the run keys of the studies that do not set them.
 # topdrive: the rig's speed control of chapter 5, "prescribed" Omega_0 (5.5b) or a
 # TopDrive controller in the loop (drillcosim.fmus.rig.params.CONTROLLERS).
+# dV_b: the axial velocity perturbation [m/s] of the start from the steady state
+# (drillcosim.solvers.chapter5.initial_model, whose default applies when it is absent).
 TOPDRIVES = ("prescribed", "stiff", "softtorque", "ztorque")
-RUN_OPTIONAL = {"chapter2": (), "chapter4": (), "chapter5": ("topdrive", "bha")}
+RUN_OPTIONAL = {"chapter2": (), "chapter4": (), "chapter5": ("topdrive", "bha", "dV_b")}
+DV_B_MAX = 1.0
+"""|dV_b| bound [m/s] (chosen: a perturbation of the steady state, not a new state; 1 m/s is
+~140 times the nominal V_0 and far above any value the calibration uses)."""
 BHAS = ("ast", "lumped")   # the chapter-5 run's BHA (systems.chapter5.system_description)
 
 KPI_NAMES = {
@@ -279,6 +284,8 @@ def _check_settings(family: str, s: dict) -> None:
             check_range(f"run.{name}", s[name], 0.0, s["t_end"], lo_open=True)
     if "topdrive" in s:
         check_choice("run.topdrive", s["topdrive"], TOPDRIVES)
+    if "dV_b" in s:
+        check_range("run.dV_b", s["dV_b"], -DV_B_MAX, DV_B_MAX)
     if "backward" in s:
         check_choice("run.backward", s["backward"], ("stop", "no_cut"))
     if "bha" in s:

@@ -45,3 +45,24 @@ def test_candidate_names_the_dimension():
         cal.candidate(k_b=1.0)
     assert cal.name(cal.candidate()) == "defaults"
     assert cal.name(cal.candidate(courant=0.12, mu=0.6)) == "C0.12_mu0.6"
+
+
+def test_initial_perturbation_reaches_the_model():
+    """dV_b, fixed in a calibration spec, reaches the monolithic start (initial_model): two
+    runs differing only in dV_b differ at t = 0 in V_b by the difference.  Bound (set before
+    running): V_b(0) = V_0 + dV_b, one rounding of numbers below 0.02 m/s each, so 1e-15 m/s
+    is ~100 ulp of margin."""
+    from drillcosim.studies.runner import _chapter5_result
+
+    v0 = {}
+    for d in (1e-4, 1e-2, -1e-3):
+        spec = cal.specs(cal.candidate(dV_b=d, t_end=0.01, t_start=0.0), reduced=True)["robustness"]
+        task = spec.tasks()[0]
+        assert task.settings["dV_b"] == d
+        r = _chapter5_result(task)
+        assert r.time[0] == 0.0
+        v0[d] = r.values["bha.V_b"][0]
+    assert abs((v0[1e-2] - v0[1e-4]) - (1e-2 - 1e-4)) < 1e-15
+    assert abs((v0[-1e-3] - v0[1e-4]) - (-1e-3 - 1e-4)) < 1e-15
+    with pytest.raises(ParameterError, match="run.dV_b"):
+        cal.specs(cal.candidate(dV_b=2.0), reduced=True)
