@@ -5,15 +5,18 @@ three chapter-5 studies (ch5_operating, ch5_tuning, ch5_robustness, or reduced v
 run on Dask into their own stores under ``ROOT/<candidate>/``, and the candidate is scored
 against every statement of :mod:`drillcosim.analysis.ch5_statements`.  Coarse to fine:
 the coarse stage is a fixed design (:func:`coarse_candidates`); the fine stage varies
-each numeric dimension of the best coarse candidate one at a time (:func:`refine`).
+each numeric dimension of the best coarse candidate at Courant 1 one at a time
+(:func:`refine`): below Courant 1 the upwind scheme's numerical diffusion smooths the cut
+surface and damps the regenerative effect (Sec. 5.2.2), so a coarse-grid optimum would be
+refined in a numerical artefact.
 Every candidate with a Courant number below 1 has its grid-converged twin (the same
 physics at Courant ~1) in the design, so a result that only numerical diffusion gives is
 reported beside the one without it.
 
-Size (budget: under 45 min on two cores shared with other jobs): 23 coarse candidates
-(the cost of 24: one runs twice as long) and at most 18 fine ones (10 variants and,
-for a best below Courant 1, 8 twins), 348 runs per candidate (60 operating, 144 tuning,
-144 robustness), so at most 41 candidates, 14 268 runs.
+Size (budget: under 45 min on two cores shared with other jobs, 56-122 s per candidate
+measured at load 6-14): 17 coarse candidates (the cost of 18: one runs twice as long) and
+at most 9 fine ones, 348 runs per candidate (60 operating, 144 tuning, 144 robustness), so
+at most 26 candidates, 9 396 runs.
 
 ``ROOT/ranking.csv`` (holds / fails / not measurable per candidate), ``ROOT/scores.csv``
 (the verdict of every statement per candidate) and ``ROOT/calibration.md`` are written
@@ -43,10 +46,11 @@ FREE = {
                "of a coarse grid damps the regenerative effect",
     "t_end": "run length: the thesis plots steady-state windows without saying how long it ran",
     "t_start": "start of the averaging window of (5.47)-(5.49): not printed",
-    "dV_b": "initial perturbation: the runs start from the steady state of Appendix C.1 plus "
-            "an axial velocity dV_b [m/s] on the BHA (solvers.chapter5.initial_model); the "
-            "thesis prints no initial condition for its runs.  The limit cycle of an "
-            "unstable steady state should not depend on it, a bistable point's may",
+    "dV_b": "initial perturbation: the runs start from the steady state of Appendix C.1 "
+            "(Sec. 5.3) plus an axial velocity dV_b [m/s] on the BHA "
+            "(solvers.chapter5.initial_model); chapter 5 prints no perturbation (chapter 2 "
+            "starts from displacements of 1e-4, Sec. 2.3).  The limit cycle of an unstable "
+            "steady state should not depend on it, a bistable point's may",
 }
 
 DEFAULTS = {"courant": 1.0, "pipe.k_a": 0.5, "pipe.k_t": 0.5, "rock.mu": 1.0,
@@ -91,28 +95,28 @@ def candidate(**changes) -> dict:
 
 
 def coarse_candidates() -> list[dict]:
-    """The coarse design (24 candidates, the cost of 25: one runs twice as long).
+    """The coarse design (17 candidates, the cost of 18: one runs twice as long).
 
-    Courant 1 / 0.06 (n_theta = 166 / 10 at 60 rpm) crossed with k_a = k_t in
-    {0.2, 0.5, 1.0} 1/s and mu in {0.6, 1.0} (the range of the first scan); one at a time
-    from the defaults at Courant 1: k_a != k_t (0.5 / 2 and 2 / 0.5 1/s), the bit height
-    (11.1, 44.4 and 222 mm), the linear profile, a doubled run length and the initial
-    perturbation dV_b = 1e-3, 1e-2 and -1e-3 m/s; dV_b = 1e-2 m/s at Courant 0.06 too (its
-    twin is the Courant-1 one).
+    k_a = k_t in {0.2, 0.5, 1.0} 1/s crossed with mu in {0.6, 1.0} (the range of the first
+    scan) at Courant 1 (n_theta = 166 at 60 rpm), and (k, mu) = (0.2, 0.6), (0.5, 1.0),
+    (1.0, 0.6), (1.0, 1.0) at Courant 0.06 (n_theta = 10); one at a time from the defaults
+    at Courant 1: k_a = 2 1/s, the bit height 222 mm (Table 3.1's 22.2 cm), the linear
+    profile, a doubled run length and the initial perturbation dV_b = 1e-3, 1e-2 and
+    -1e-3 m/s.
 
-    Left out of the earlier 42-candidate design to fit the time budget (45 min on two
-    shared cores), as dominated in its ranking: Courant 0.24 and 0.12 (neither the most
-    statements, which came at 0.06, nor the grid-converged answer, at 1; the fine stage
-    still varies the best one's Courant number x0.7 and x1.4), and k_a / k_t = 0.2 / 1.0
-    and 1.0 / 0.2 (below k_a = 2, the best at Courant 1).
+    Left out of the earlier 42-candidate design (50 min) to fit the time budget, as
+    dominated in its ranking: Courant 0.24 and 0.12 (neither the most statements, which
+    came at 0.06, nor the grid-converged answer, at 1; the fine stage varies the Courant
+    number x0.7), (k, mu) = (0.2, 1.0) and (0.5, 0.6) at Courant 0.06 (between the
+    kept corners), the k_a != k_t pairs other than k_a = 2 (the best at Courant 1) and the
+    bit heights 11.1 and 44.4 mm (the fine stage varies b x0.7 and x1.4).
     """
-    out = [candidate(courant=c, k_a=k, k_t=k, mu=mu)
-           for c in (1.0, 0.06) for k in (0.2, 0.5, 1.0) for mu in (0.6, 1.0)]
-    out += [candidate(k_a=0.5, k_t=2.0), candidate(k_a=2.0, k_t=0.5)]
-    out += [candidate(b=b) for b in (0.0111, 0.0444, 0.222)]
-    out += [candidate(profile="linear"), candidate(t_end=160.0, t_start=80.0)]
-    out += [candidate(dV_b=d) for d in (1e-3, 1e-2, -1e-3)] + [candidate(courant=0.06, dV_b=1e-2)]
-    return out
+    out = [candidate(k_a=k, k_t=k, mu=mu) for k in (0.2, 0.5, 1.0) for mu in (0.6, 1.0)]
+    out += [candidate(courant=0.06, k_a=k, k_t=k, mu=mu)
+            for k, mu in ((0.2, 0.6), (0.5, 1.0), (1.0, 0.6), (1.0, 1.0))]
+    out += [candidate(k_a=2.0), candidate(b=0.222), candidate(profile="linear"),
+            candidate(t_end=160.0, t_start=80.0)]
+    return out + [candidate(dV_b=d) for d in (1e-3, 1e-2, -1e-3)]
 
 
 def refine(best: dict, dims=("pipe.k_a", "pipe.k_t", "rock.mu", "bitrock.bit.b", "courant")) -> list[dict]:
@@ -158,7 +162,7 @@ def run_candidate(values: dict, root, client, reduced: bool = False) -> pd.DataF
 def run_calibration(root, candidates: list[dict], client=None, n_workers: int | None = None,
                     refine_best: bool = True, reduced: bool = False, log=print) -> pd.DataFrame:
     """Run and score ``candidates`` (and, with ``refine_best``, the fine stage around the
-    best), write ranking.csv, scores.csv and calibration.md under ``root``; the ranking."""
+    best at Courant 1, which ``candidates`` must hold), write ranking.csv, scores.csv and calibration.md under ``root``; the ranking."""
     from drillcosim.studies.runner import _client, _shutdown
 
     root = Path(root)
@@ -180,7 +184,8 @@ def run_calibration(root, candidates: list[dict], client=None, n_workers: int | 
                     f"({time.perf_counter() - t0:.0f} s)")
             if not refine_best or stage == "fine":
                 break
-            todo = refine(scores[ranking(scores).iloc[0]["candidate"]][1])
+            rank = ranking(scores)
+            todo = refine(scores[rank.loc[rank["courant"] == 1.0, "candidate"].iloc[0]][1])
     finally:
         if created:
             _shutdown(client, cluster)
