@@ -12,7 +12,7 @@ from drillcosim.fmus.bha_ast.params import BHAParams
 from drillcosim.fmus.bha_ast.stabilizer_params import StabilizerParams
 from drillcosim.fmus.bitrock.params import BitParams, BitRockParams, RockLayer
 from drillcosim.fmus.bitrock.transport import n_theta_courant_one
-from drillcosim.fmus.common.validation import check_range
+from drillcosim.fmus.common.validation import check_choice, check_range
 from drillcosim.fmus.drillpipe.lumped_params import LumpedPipeParams
 from drillcosim.fmus.drillpipe.params import DrillPipeParams, RigInputs
 from drillcosim.fmus.drillpipe.survey import build_and_hold, survey_json
@@ -106,9 +106,18 @@ def _n_theta(Omega_0: float, n: int, dt: float, courant: float) -> int:
     return n_1 if courant == 1.0 else max(2, round(courant * n_1))
 
 
+CALIBRATIONS = {"statements": dict(k_a=1.0, k_t=1.0, mu=0.84)}
+"""Chapter-5 values of k_a, k_t [1/s] and mu [-] other than the defaults: "statements" is
+the best Courant-1 candidate of the calibration against the chapter's statements
+(drillcosim.studies.calibration; README, "Chapter 5 against the thesis's statements"):
+5 statements hold where the defaults hold 3, the two more both about the AST (the
+contact-force reduction of Fig. 5.9, the peak bit speed of Fig. 5.7)."""
+
+
 def chapter5(model: str = "AST", L: float = 1000.0, rock: float = 120e6, H_0: float = 56.6e3,
              rpm: float = 60.0, inclination_deg: float | None = None,
-             interbedded: bool = False, courant: float = 1.0) -> SystemParams:
+             interbedded: bool = False, courant: float = 1.0,
+             calibration: str | None = None) -> SystemParams:
     """Chapter 5 (distributed): Table B.3 pipe and BHA (M_a = M_hp, I_a = I_hp), rock eps = sigma.
 
     Nominal point (Sec. 5.4): L = 1000 m (chosen among {700, 1000, 1500}), H_0 = 56.6 kN,
@@ -126,11 +135,18 @@ def chapter5(model: str = "AST", L: float = 1000.0, rock: float = 120e6, H_0: fl
     drillpipe.deviation) with the stabilizer's Theta the same (chapter 2's BHA friction;
     it acts with the lumped BHA, ``system_description(..., bha="lumped")``);
     ``interbedded`` replaces the rock by the chapter-4 formation (:func:`interbedded_layers`).
+    ``calibration``: None (the defaults) or a key of :data:`CALIBRATIONS` (its k_a, k_t and
+    the mu of the uniform rock; the interbedded formation keeps Table 4.1's mu).
     """
     check_range("courant", courant, 0.0, 1.0, lo_open=True)
     bit = BitParams(n=6, zeta=0.625, l_n=1.2e-3, a=0.108, b=0.0222, profile="parabolic")
     layers = interbedded_layers(bit.b) if interbedded else (RockLayer(epsilon=rock, sigma=rock),)
     pipe = DrillPipeParams(L=L)
+    if calibration is not None:
+        c = CALIBRATIONS[check_choice("calibration", calibration, tuple(CALIBRATIONS))]
+        pipe = replace(pipe, k_a=c["k_a"], k_t=c["k_t"])
+        if not interbedded:
+            layers = (replace(layers[0], mu=c["mu"]),)
     stabilizer = StabilizerParams()
     if inclination_deg is not None:
         pipe = replace(pipe, survey=survey_json(deviated_path(L, inclination_deg)))

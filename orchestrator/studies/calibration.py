@@ -107,8 +107,10 @@ def coarse_candidates() -> list[dict]:
     Left out of the earlier 42-candidate design (50 min) to fit the time budget, as
     dominated in its ranking: Courant 0.24 and 0.12 (neither the most statements, which
     came at 0.06, nor the grid-converged answer, at 1; the fine stage varies the Courant
-    number x0.7), (k, mu) = (0.2, 1.0) and (0.5, 0.6) at Courant 0.06 (between the
-    kept corners), the k_a != k_t pairs other than k_a = 2 (the best at Courant 1) and the
+    number x0.7), (k, mu) = (0.2, 1.0) and (0.5, 0.6) at Courant 0.06 (their Courant-1
+    twins held no statement in a first, aborted run of this design's predecessor on
+    this code; (0.2, 0.6) is kept, the most statements in the 42-candidate run), the
+    k_a != k_t pairs other than k_a = 2 (the best at Courant 1) and the
     bit heights 11.1 and 44.4 mm (the fine stage varies b x0.7 and x1.4).
     """
     out = [candidate(k_a=k, k_t=k, mu=mu) for k in (0.2, 0.5, 1.0) for mu in (0.6, 1.0)]

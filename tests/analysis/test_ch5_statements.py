@@ -268,16 +268,34 @@ def test_nominal_grids_from_two_runs():
     assert f"{red:.3g}" in scored.set_index("id").loc["nom_contact_reduction_25", "measured"]
 
 
+def _nominal_verdicts(**preset) -> pd.Series:
+    """Verdicts of the nominal statements on chapter5(model=BM / AST, **preset) runs of
+    80 s, window from 40 s (the studies' run settings)."""
+    from drillcosim.presets import chapter5
+    from drillcosim.solvers.chapter5 import initial_model, simulate
+
+    runs = {m: simulate(initial_model(chapter5(model=m, **preset)), 80.0, 1e-3)
+            for m in ("BM", "AST")}
+    scored = cs.score_all(cs.nominal_grids(runs, 40.0), [BY_ID[i] for i in cs.NOMINAL_IDS])
+    return scored.set_index("id")[["verdict", "measured"]]
+
+
 def test_defaults_keep_the_nominal_statements_that_hold():
     """Today's chapter-5 defaults: the statements the calibration report says hold for them
     (README, "Chapter 5 against the thesis's statements": nom_higher_frequency,
     nom_limit_cycles, nom_toi_pp; the other 31 fail or are not measurable) hold on the
     nominal BM and AST runs of 80 s, window from 40 s (the study's run settings)."""
-    from drillcosim.presets import chapter5
-    from drillcosim.solvers.chapter5 import initial_model, simulate
-
-    runs = {m: simulate(initial_model(chapter5(model=m)), 80.0, 1e-3) for m in ("BM", "AST")}
-    scored = cs.score_all(cs.nominal_grids(runs, 40.0), [BY_ID[i] for i in cs.NOMINAL_IDS])
-    v = scored.set_index("id")["verdict"]
+    v = _nominal_verdicts()
     for sid in ("nom_higher_frequency", "nom_limit_cycles", "nom_toi_pp"):
-        assert v[sid] == cs.HOLDS, scored.set_index("id").loc[sid, "measured"]
+        assert v.loc[sid, "verdict"] == cs.HOLDS, v.loc[sid, "measured"]
+
+
+def test_statements_calibration_keeps_its_nominal_statements():
+    """chapter5(calibration="statements") (k_a = k_t = 1 1/s, mu = 0.84): the five nominal
+    statements the calibration's scores say hold for it (README, "Chapter 5 against the
+    thesis's statements").  The list was taken from those scores, after seeing them: it
+    guards the preset against a change of the model, not the calibration itself."""
+    v = _nominal_verdicts(calibration="statements")
+    for sid in ("nom_contact_reduction_25", "nom_peak_vb_x3", "nom_higher_frequency",
+                "nom_limit_cycles", "nom_toi_pp"):
+        assert v.loc[sid, "verdict"] == cs.HOLDS, v.loc[sid, "measured"]

@@ -66,3 +66,22 @@ def test_initial_perturbation_reaches_the_model():
     assert abs((v0[-1e-3] - v0[1e-4]) - (-1e-3 - 1e-4)) < 1e-15
     with pytest.raises(ParameterError, match="run.dV_b"):
         cal.specs(cal.candidate(dV_b=2.0), reduced=True)
+
+
+def test_calibration_keyword_of_the_preset():
+    """chapter5(calibration="statements") sets k_a, k_t and the uniform rock's mu and
+    nothing else; the interbedded formation keeps Table 4.1's mu; a bad name is refused."""
+    import dataclasses
+
+    from drillcosim.presets import CALIBRATIONS
+
+    c, base = CALIBRATIONS["statements"], chapter5()
+    s = chapter5(calibration="statements")
+    assert (s.pipe.k_a, s.pipe.k_t, s.bitrock.layers[0].mu) == (c["k_a"], c["k_t"], c["mu"])
+    assert dataclasses.replace(s.pipe, k_a=base.pipe.k_a, k_t=base.pipe.k_t) == base.pipe
+    assert dataclasses.replace(s.bitrock.layers[0], mu=base.bitrock.layers[0].mu) == \
+        base.bitrock.layers[0]
+    assert chapter5(interbedded=True, calibration="statements").bitrock.layers == \
+        chapter5(interbedded=True).bitrock.layers
+    with pytest.raises(ParameterError, match="calibration"):
+        chapter5(calibration="best")
