@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -120,17 +119,13 @@ class Grids:
         return None if df is None or df.empty else df
 
 
-_BACKWARD = re.compile(r"backward rotation in (\d+) steps")
-
-
 def excluded(df: pd.DataFrame) -> dict:
-    """Points left out: not valid for bit bounce, for backward rotation (either may hold,
-    both are counted), or for another cause (stopped, failed)."""
+    """Points left out: not valid with steps in bit bounce, with steps turning backwards
+    (either may hold, both are counted; the store's bounce_steps and backward_steps), or
+    for another cause (stopped, failed)."""
     bad = df[~df["valid"].astype(bool)]
-    backward = bad["message"].fillna("").map(
-        lambda m: int(_BACKWARD.search(m).group(1)) if _BACKWARD.search(m) else 0)
     bounce = bad["bounce_steps"].fillna(0).to_numpy() > 0
-    back = backward.to_numpy() > 0
+    back = bad["backward_steps"].fillna(0).to_numpy() > 0
     return dict(bounce=int(bounce.sum()), backward=int(back.sum()),
                 other=int((~bounce & ~back).sum()))
 
@@ -645,6 +640,7 @@ def nominal_grids(runs: dict, t_start: float) -> Grids:
     for model, r in runs.items():
         rows.append(dict(key=model, model=model, **NOMINAL, valid=bool(r.valid),
                          bounce_steps=int(r.metadata.get("bounce_steps", 0)),
+                         backward_steps=int(r.metadata.get("backward_steps", 0)),
                          message=r.verdict, params=json.dumps({"settings": {"t_start": t_start}}),
                          stick_fraction=stick_fraction(r, t_start),
                          omega_b_peak=torsional_kpis(r, NOMINAL["rpm"] * RPM, t_start)["omega_b_peak"]))

@@ -21,7 +21,8 @@ PARAMS = json.dumps({"settings": {"t_start": 40.0}})
 
 
 def _row(key, **kw):
-    return dict(key=key, valid=True, bounce_steps=0, message="", params=PARAMS, **kw)
+    return dict(key=key, valid=True, bounce_steps=0, backward_steps=0, message="",
+                params=PARAMS, **kw)
 
 
 def _operating():
@@ -197,8 +198,8 @@ def _invalidate(g, grid, **where):
     idx = _at(df, **where) if where else df.index
     df.loc[idx, "valid"] = False
     df.loc[idx, "bounce_steps"] = 7
-    df.loc[idx, "message"] = ("bit bounce in 7 steps (d < 0), backward rotation in 3 steps "
-                              "(Omega_b < 0): outside the laws' validity")
+    df.loc[idx, "backward_steps"] = 3
+    df.loc[idx, "message"] = "not valid: 3 steps turning backwards (Omega_b < 0)"
 
 
 def test_all_not_measurable_when_every_run_bounces():
