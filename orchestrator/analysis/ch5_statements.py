@@ -9,9 +9,10 @@ numbers.  Each statement is scored on the grid the thesis states it for.
 
 How the words are scored (fixed before any run was scored; the constants below):
 
-- Only runs the store marks valid are used (bit bounce and backward rotation are outside
-  the laws' validity, Eq. 2.6); every verdict names how many points were left out for
-  bounce, for backward rotation (both counted from the store's fields) and for other causes.
+- Only runs the store marks valid are used (drillcosim.cosim.records.run_validity: backward
+  rotation is outside the cutting law's validity, Eq. 2.6; bit bounce is modelled and
+  valid); every verdict names how many points were left out with steps in bounce, with
+  steps turning backwards (both counted from the store's fields) and for other causes.
 - "at every point" / "consistently" (:func:`every_point`): holds when every point of the
   statement's grid was measured and satisfies the comparison; fails as soon as one
   measured point violates it; otherwise not measurable.

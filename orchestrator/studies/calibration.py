@@ -16,7 +16,9 @@ reported beside the one without it.
 Size (budget: under 45 min on two cores shared with other jobs, 56-122 s per candidate
 measured at load 6-14): 17 coarse candidates (the cost of 18: one runs twice as long) and
 at most 9 fine ones, 348 runs per candidate (60 operating, 144 tuning, 144 robustness), so
-at most 26 candidates, 9 396 runs.
+at most 26 candidates, 9 048 runs (the cost of 27).  Measured: 38 min (2 305 s) for
+the 26, under `nice -n 5` at load 11.3 at the start and 8.5 at the end (1-min averages;
+other jobs on the machine), the coarse stage 27 min.
 
 ``ROOT/ranking.csv`` (holds / fails / not measurable per candidate), ``ROOT/scores.csv``
 (the verdict of every statement per candidate) and ``ROOT/calibration.md`` are written
