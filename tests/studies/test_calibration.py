@@ -45,3 +45,43 @@ def test_candidate_names_the_dimension():
         cal.candidate(k_b=1.0)
     assert cal.name(cal.candidate()) == "defaults"
     assert cal.name(cal.candidate(courant=0.12, mu=0.6)) == "C0.12_mu0.6"
+
+
+def test_initial_perturbation_reaches_the_model():
+    """dV_b, fixed in a calibration spec, reaches the monolithic start (initial_model): two
+    runs differing only in dV_b differ at t = 0 in V_b by the difference.  Bound (set before
+    running): V_b(0) = V_0 + dV_b, one rounding of numbers below 0.02 m/s each, so 1e-15 m/s
+    is ~100 ulp of margin."""
+    from drillcosim.studies.runner import _chapter5_result
+
+    v0 = {}
+    for d in (1e-4, 1e-2, -1e-3):
+        spec = cal.specs(cal.candidate(dV_b=d, t_end=0.01, t_start=0.0), reduced=True)["robustness"]
+        task = spec.tasks()[0]
+        assert task.settings["dV_b"] == d
+        r = _chapter5_result(task)
+        assert r.time[0] == 0.0
+        v0[d] = r.values["bha.V_b"][0]
+    assert abs((v0[1e-2] - v0[1e-4]) - (1e-2 - 1e-4)) < 1e-15
+    assert abs((v0[-1e-3] - v0[1e-4]) - (-1e-3 - 1e-4)) < 1e-15
+    with pytest.raises(ParameterError, match="run.dV_b"):
+        cal.specs(cal.candidate(dV_b=2.0), reduced=True)
+
+
+def test_calibration_keyword_of_the_preset():
+    """chapter5(calibration="statements") sets k_a, k_t and the uniform rock's mu and
+    nothing else; the interbedded formation keeps Table 4.1's mu; a bad name is refused."""
+    import dataclasses
+
+    from drillcosim.presets import CALIBRATIONS
+
+    c, base = CALIBRATIONS["statements"], chapter5()
+    s = chapter5(calibration="statements")
+    assert (s.pipe.k_a, s.pipe.k_t, s.bitrock.layers[0].mu) == (c["k_a"], c["k_t"], c["mu"])
+    assert dataclasses.replace(s.pipe, k_a=base.pipe.k_a, k_t=base.pipe.k_t) == base.pipe
+    assert dataclasses.replace(s.bitrock.layers[0], mu=base.bitrock.layers[0].mu) == \
+        base.bitrock.layers[0]
+    assert chapter5(interbedded=True, calibration="statements").bitrock.layers == \
+        chapter5(interbedded=True).bitrock.layers
+    with pytest.raises(ParameterError, match="calibration"):
+        chapter5(calibration="best")
