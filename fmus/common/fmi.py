@@ -246,22 +246,44 @@ SHIM_STATUS_FUNCTION = "drillcosim_fmi_status"
 the front answers for the call in progress on this thread, unless pythonfmu's is worse."""
 
 
-def _shim_status(resources: str | None, ident: str):
-    """The front's status function if the host runs this instance through it, else None.
+SHIM_EXCHANGE_FUNCTION = "drillcosim_fmi_exchange"
+"""``int f(const Exchange *table, size_t size)`` of the front: hands the front of the
+instance being created the slave's exchange table (:class:`_Exchange`); 1 if taken."""
+
+
+class _Exchange(ctypes.Structure):
+    """The table through which the front answers the exchange of a macro step itself
+    (fmi_shim.c, the same layout): the state's flags, the output and input arrays and, per
+    value reference, the index of a Real output, an Integer output and a Real input (-1:
+    none).  Kept current by :meth:`SteppedSlave._share`."""
+
+    _fields_ = [("readable", ctypes.c_int32), ("settable", ctypes.c_int32),
+                ("n", ctypes.c_int32), ("unused", ctypes.c_int32),
+                ("y", ctypes.c_void_p), ("u", ctypes.c_void_p), ("real_out", ctypes.c_void_p),
+                ("integer_out", ctypes.c_void_p), ("real_in", ctypes.c_void_p)]
+
+
+def _front(resources: str | None, ident: str) -> tuple:
+    """(status function, exchange function) of the front if the host runs this instance
+    through it, else (None, None).
 
     The front is ``binaries/linux64/<ident>.so`` beside the resources folder, looked up
     with RTLD_NOLOAD (only a library the host has loaded) and closed again at once: the
     host keeps it loaded as long as the instance lives."""
     if not resources or not sys.platform.startswith("linux"):
-        return None
+        return None, None
     path = os.path.join(os.path.dirname(os.path.normpath(resources)), "binaries", "linux64",
                         f"{ident}.so")
     try:
         lib = ctypes.PyDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
     except OSError:
-        return None
-    try:
-        return getattr(lib, SHIM_STATUS_FUNCTION, None)   # None: pythonfmu's own binary
+        return None, None
+    try:   # None: pythonfmu's own binary
+        status = getattr(lib, SHIM_STATUS_FUNCTION, None)
+        exchange = getattr(lib, SHIM_EXCHANGE_FUNCTION, None)
+        if exchange is not None:
+            exchange.argtypes = (ctypes.c_void_p, ctypes.c_size_t)
+        return status, exchange
     finally:
         _ctypes.dlclose(lib._handle)
 
@@ -336,7 +358,7 @@ class SteppedSlave(Fmi2Slave):
         self._y = np.array([float(v.start) for v in self.variables if v.causality == "output"])
         self._stepper = None
         self._build_failure: str | None = None   # why the last build failed (see _build)
-        self._shim = _shim_status(self.resources, type(self).__name__)
+        self._shim, hand_over = _front(self.resources, type(self).__name__)
         self._error: str | None = None   # the first refused call (error state)
         self._t, self._t_low = 0.0, 0.0   # the FMU's time, compensated (Neumaier) sum
         self._ref = weakref.ref(self)   # the owner of the states it saves
@@ -359,6 +381,39 @@ class SteppedSlave(Fmi2Slave):
                               if _SOURCES[kind] == "output"}
         self._real_inputs = {vr: key for vr, (kind, key) in self._setters["Real"].items()
                              if _SOURCES[kind] == "input"}
+        self._exchange = self._exchange_table(hand_over)
+        self._share()
+
+    _exchange = None   # the front's exchange table (None: the front forwards every call)
+
+    def _exchange_table(self, hand_over) -> _Exchange | None:
+        """The exchange table (:class:`_Exchange`) handed to the front with ``hand_over``
+        (its exchange function); None without a front or if it refuses the table.  The
+        index arrays live as long as the instance (the front reads them)."""
+        if hand_over is None:
+            return None
+        n = 1 + max(vr for table in self._getters.values() for vr in table)
+        tables = {}
+        for field, fmi_type, kind in (("real_out", "Real", "output"),
+                                      ("integer_out", "Integer", "output"),
+                                      ("real_in", "Real", "input")):
+            tables[field] = table = np.full(n, -1, dtype=np.int32)
+            for vr, (source, key) in self._getters[fmi_type].items():
+                if _SOURCES[source] == kind:
+                    table[vr] = key
+        self._exchange_arrays = tables
+        x = _Exchange(n=n, u=self._u.ctypes.data,
+                      **{field: table.ctypes.data for field, table in tables.items()})
+        return x if hand_over(ctypes.byref(x), ctypes.sizeof(x)) else None
+
+    def _share(self) -> None:
+        """Bring the front's exchange table up to date: the state's flags of the hot get /
+        set paths and the output array (the front forwards every get while it is not
+        contiguous).  Called on every state change and when the output array is replaced."""
+        x = self._exchange
+        if x is not None:
+            x.readable, x.settable = self._gettable, self._inputs_settable
+            x.y = self._y.ctypes.data if self._y.flags.c_contiguous else None
 
     @staticmethod
     def _fmi_variable(v: Var):
@@ -376,6 +431,7 @@ class SteppedSlave(Fmi2Slave):
         self._state = state
         self._gettable = state in _GETTABLE   # flags of the hot get / set paths
         self._inputs_settable = state in _INPUTS_SETTABLE
+        self._share()
 
     def _log(self, message: str, status: Fmi2Status) -> str:
         self.log(_fmi_text(message), status)
@@ -634,6 +690,7 @@ class SteppedSlave(Fmi2Slave):
                     f"and a structure dict (drillcosim.fmus.common.state.StateFields), got "
                     f"{fields!r}")
         self._stepper, self._y = stepper, y
+        self._share()
         self._min_step = float(getattr(stepper, "min_step", _ANY_STEP))
         self._set_structure(fields)
         return _non_finite("output", self._output_names, y.tolist())

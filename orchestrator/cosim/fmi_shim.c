@@ -15,10 +15,25 @@
  * then its destructor).  So after a forwarded fmi2Fatal nothing more reaches that
  * instance: fmi2FreeInstance frees only this front (pythonfmu's small C++ object is
  * left), any other call answers fmi2Fatal with a log message (FMI 2.0 sec. 2.1.3
- * allows no call after fmi2Fatal; it must not crash the host all the same). */
+ * allows no call after fmi2Fatal; it must not crash the host all the same).
+ *
+ * The exchange of a macro step (fmi2GetReal / fmi2GetInteger of outputs, fmi2SetReal of
+ * inputs) is answered here, without pythonfmu and the interpreter, when the slave has
+ * handed its exchange table to the front (EXCHANGE_FUNCTION, from its __init__, which
+ * pythonfmu runs inside fmi2Instantiate and fmi2Reset): the slave's state flags, its
+ * output and input arrays and, per value reference, the index of a Real output, an
+ * Integer output or a Real input.  The table lives in the slave, which keeps it current
+ * (drillcosim.fmus.common.fmi.SteppedSlave._share).  The front takes a call only when
+ * the slave's own hot path would answer it (the state allows it, every reference is of
+ * that kind, for fmi2GetInteger every value a whole number in range, for fmi2SetReal every
+ * value finite); anything else is forwarded, so refusals, logs and the inputs' finiteness
+ * check stay the slave's.  A pending status (STATUS_FUNCTION) is answered as for a
+ * forwarded call. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
+#include <math.h>
+#include <stdint.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,6 +43,9 @@
 
 #if !defined INNER_NAME || !defined STATUS_FUNCTION
 #error "define INNER_NAME (pythonfmu's library beside this one) and STATUS_FUNCTION"
+#endif
+#ifndef EXCHANGE_FUNCTION
+#define EXCHANGE_FUNCTION drillcosim_fmi_exchange
 #endif
 
 #define EXPORT __attribute__((visibility("default")))
@@ -53,8 +71,22 @@ static pthread_once_t load_once = PTHREAD_ONCE_INIT;
 
 static __thread int pending;       /* the slave's status of the call in progress + 1; 0: none */
 
+/* The slave's exchange table (drillcosim.fmus.common.fmi._Exchange, the same layout). */
+typedef struct {
+    int32_t readable;              /* outputs may be read (the slave's state) */
+    int32_t settable;              /* inputs may be set */
+    int32_t n;                     /* the tables cover value references 0 .. n-1 */
+    int32_t unused;
+    const double *y;               /* the slave's outputs; NULL: forward every get */
+    double *u;                     /* the slave's inputs */
+    const int32_t *real_out;       /* value reference -> index in y of a Real output, else -1 */
+    const int32_t *integer_out;    /* ... of an Integer output, else -1 */
+    const int32_t *real_in;        /* ... index in u of a Real input, else -1 */
+} Exchange;
+
 typedef struct {
     fmi2Component inner;
+    const Exchange *exchange;      /* the slave's table, NULL: forward every call */
     int fatal;                     /* fmi2Fatal was answered: nothing more is forwarded */
     int released;                  /* pythonfmu answered it: its objects are released */
     int logging_on;                /* the host's loggingOn / fmi2SetDebugLogging */
@@ -164,6 +196,19 @@ static inline fmi2Status settle(Front *f, fmi2Status forwarded)
     return settle_rare(f, forwarded, p);
 }
 
+static __thread void *binding;     /* the Front whose slave is being created, NULL: none */
+
+/* Hand the front of the instance being created (fmi2Instantiate, fmi2Reset) the slave's
+ * exchange table x of `size` bytes; 1 if taken, 0 if no instance is being created here or
+ * the layout differs (then every call is forwarded). */
+EXPORT int EXCHANGE_FUNCTION(const Exchange *x, size_t size)
+{
+    Front *f = binding;
+    if (!f || size != sizeof *x) return 0;
+    f->exchange = x;
+    return 1;
+}
+
 /* Set (0 fmi2OK .. 4 fmi2Fatal) or, for any other value, clear the status of the call in
  * progress on this thread; returns the previous one (-1: none). */
 EXPORT int STATUS_FUNCTION(int status)
@@ -195,7 +240,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
         f->inner_cb.componentEnvironment = f;
         f->logging_on = loggingOn;
         f->name = copy;
+        binding = f;
         c = inner.Instantiate(name, type, guid, resources, &f->inner_cb, visible, fmi2True);
+        binding = NULL;
     }
     pending = 0;
     if (!c) {
@@ -242,12 +289,76 @@ FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean has_tol, fmi2Real tol, fm
 FORWARD(EnterInitializationMode, (fmi2Component c), (f->inner))
 FORWARD(ExitInitializationMode, (fmi2Component c), (f->inner))
 FORWARD(Terminate, (fmi2Component c), (f->inner))
-FORWARD(Reset, (fmi2Component c), (f->inner))
-FORWARD(GetReal, (fmi2Component c, VRs vr, size_t n, fmi2Real v[]), (f->inner, vr, n, v))
-FORWARD(GetInteger, (fmi2Component c, VRs vr, size_t n, fmi2Integer v[]), (f->inner, vr, n, v))
+
+/* pythonfmu's fmi2Reset creates a new slave, which hands over its own table. */
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    Front *f = c;
+    if (__builtin_expect(f->fatal, 0)) return after_fatal(f, "fmi2Reset");
+    f->exchange = NULL;
+    binding = f;
+    fmi2Status status = inner.Reset(f->inner);
+    binding = NULL;
+    return settle(f, status);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, VRs vr, size_t n, fmi2Real v[])
+{
+    Front *f = c;
+    if (__builtin_expect(f->fatal, 0)) return after_fatal(f, "fmi2GetReal");
+    const Exchange *x = f->exchange;
+    size_t i = 0;
+    if (x && x->readable && x->y) {
+        for (; i < n; i++) {
+            if (vr[i] >= (fmi2ValueReference)x->n || x->real_out[vr[i]] < 0) break;
+            v[i] = x->y[x->real_out[vr[i]]];
+        }
+        if (i == n) return settle(f, fmi2OK);
+    }
+    return settle(f, inner.GetReal(f->inner, vr, n, v));
+}
+
+/* Integer outputs are whole floats in y; the slave's int() of one that is not a number or
+ * out of range is its business (forwarded). */
+fmi2Status fmi2GetInteger(fmi2Component c, VRs vr, size_t n, fmi2Integer v[])
+{
+    Front *f = c;
+    if (__builtin_expect(f->fatal, 0)) return after_fatal(f, "fmi2GetInteger");
+    const Exchange *x = f->exchange;
+    size_t i = 0;
+    if (x && x->readable && x->y) {
+        for (; i < n; i++) {
+            if (vr[i] >= (fmi2ValueReference)x->n || x->integer_out[vr[i]] < 0) break;
+            double value = x->y[x->integer_out[vr[i]]];
+            if (!(value > INT_MIN - 1.0 && value < INT_MAX + 1.0)) break;
+            v[i] = (fmi2Integer)value;
+        }
+        if (i == n) return settle(f, fmi2OK);
+    }
+    return settle(f, inner.GetInteger(f->inner, vr, n, v));
+}
 FORWARD(GetBoolean, (fmi2Component c, VRs vr, size_t n, fmi2Boolean v[]), (f->inner, vr, n, v))
 FORWARD(GetString, (fmi2Component c, VRs vr, size_t n, fmi2String v[]), (f->inner, vr, n, v))
-FORWARD(SetReal, (fmi2Component c, VRs vr, size_t n, const fmi2Real v[]), (f->inner, vr, n, v))
+
+/* All values or none: every reference a Real input and every value finite, else forwarded
+ * (the slave refuses, or marks its inputs for the check of its next doStep). */
+fmi2Status fmi2SetReal(fmi2Component c, VRs vr, size_t n, const fmi2Real v[])
+{
+    Front *f = c;
+    if (__builtin_expect(f->fatal, 0)) return after_fatal(f, "fmi2SetReal");
+    const Exchange *x = f->exchange;
+    size_t i = 0;
+    if (x && x->settable) {
+        for (; i < n; i++)
+            if (vr[i] >= (fmi2ValueReference)x->n || x->real_in[vr[i]] < 0 || !isfinite(v[i]))
+                break;
+        if (i == n) {
+            for (i = 0; i < n; i++) x->u[x->real_in[vr[i]]] = v[i];
+            return settle(f, fmi2OK);
+        }
+    }
+    return settle(f, inner.SetReal(f->inner, vr, n, v));
+}
 FORWARD(SetInteger, (fmi2Component c, VRs vr, size_t n, const fmi2Integer v[]),
         (f->inner, vr, n, v))
 FORWARD(SetBoolean, (fmi2Component c, VRs vr, size_t n, const fmi2Boolean v[]),

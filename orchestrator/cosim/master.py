@@ -138,8 +138,13 @@ def _hot_function(lib: ctypes.PyDLL, name: str):
 
 class _Group:
     """One typed get or set: value references, a C value array, and slots in the master's
-    value vector (all preallocated, so a macro step allocates nothing).  A Real get whose
-    slots are one block of the value vector writes into it directly (``direct``)."""
+    value vector, all prebuilt, so that a macro step allocates nothing.  A Real get whose
+    slots are one block of the value vector writes into it directly (``direct``); the
+    other gets and the sets copy value by value between memoryviews of the C array and
+    the vector (``pairs``: for the few values of a port, cheaper than numpy's indexing
+    by an index array, which also allocates its result).  An Integer or Boolean set takes
+    int() of its values (whole numbers: they come from Integer or Boolean outputs or the
+    system file)."""
 
     def __init__(self, lib, name: str, fmi_type: str, vrs: list[int], slots: list[int],
                  vector: np.ndarray):
@@ -156,8 +161,12 @@ class _Group:
             self.values = (ctype * len(vrs)).from_buffer(vector, slots[0] * vector.itemsize)
         else:
             self.values = (ctype * len(vrs))()
-        self.view = np.ctypeslib.as_array(self.values)
-        self.slots = np.asarray(slots, dtype=np.intp)
+        self.real = fmi_type == "Real"
+        self.pairs = tuple(enumerate(slots))   # (index in the C array, slot)
+        # numpy's view of the C array, whose buffer format a memoryview can index (ctypes'
+        # own, "<d", it cannot)
+        self.items = memoryview(np.frombuffer(self.values, dtype=np.dtype(ctype)))
+        self.vector = memoryview(vector)
 
 
 class _Instance:
@@ -232,7 +241,8 @@ class _Instance:
                   for t, (vrs, slots) in by_type.items()]
         (self.gets if kind == "get" else self.sets).extend(groups)
 
-    def get(self, values: np.ndarray):
+    def get(self):
+        """Read the outputs into the master's value vector (their slots)."""
         t = _time.perf_counter()
         c = self._c
         for g in self.gets:
@@ -240,14 +250,23 @@ class _Instance:
             if status > 1:
                 raise _CallFailed(self, g.name, status)
             if not g.direct:
-                values[g.slots] = g.view
+                items, vector = g.items, g.vector
+                for i, slot in g.pairs:
+                    vector[slot] = items[i]
         self.t_get += _time.perf_counter() - t
 
-    def set(self, values: np.ndarray):
+    def set(self):
+        """Set the inputs from the master's value vector (the slots of their sources)."""
         t = _time.perf_counter()
         c = self._c
         for g in self.sets:
-            g.view[:] = values[g.slots]
+            items, vector = g.items, g.vector
+            if g.real:
+                for i, slot in g.pairs:
+                    items[i] = vector[slot]
+            else:
+                for i, slot in g.pairs:
+                    items[i] = int(vector[slot])
             status = g.call(c, g.vrs, g.n, g.values)
             if status > 1:
                 raise _CallFailed(self, g.name, status)
@@ -367,10 +386,10 @@ class _Run:
                        s.start_time, s.start_time + s.n_steps * s.macro_step)
             self._call(inst, "setting parameters", inst.set_start_values, comp.parameters)
         for what, fn in (("fmi2EnterInitializationMode", lambda i: i.fmu.enterInitializationMode()),
-                         ("fmi2Get (initialization mode)", lambda i: i.get(values)),
-                         ("fmi2Set (initialization mode)", lambda i: i.set(values)),
+                         ("fmi2Get (initialization mode)", lambda i: i.get()),
+                         ("fmi2Set (initialization mode)", lambda i: i.set()),
                          ("fmi2ExitInitializationMode", lambda i: i.fmu.exitInitializationMode()),
-                         ("fmi2Get", lambda i: i.get(values))):
+                         ("fmi2Get", lambda i: i.get())):
             for inst in self.ordered:
                 self._call(inst, what, fn, inst)
         for inst in self.ordered:
@@ -394,16 +413,16 @@ class _Run:
             try:
                 if gauss_seidel:
                     for inst in ordered:
-                        inst.set(values)
+                        inst.set()
                         inst.do_step(t, h)
-                        inst.get(values)
+                        inst.get()
                 else:
                     for inst in ordered:
-                        inst.set(values)
+                        inst.set()
                     for inst in ordered:
                         inst.do_step(t, h)
                     for inst in ordered:
-                        inst.get(values)
+                        inst.get()
             except _CallFailed as exc:
                 return "failed", self._failure(exc, t, k)
             values[time_slot] = t0 + (k + 1) * h

@@ -248,3 +248,64 @@ def test_errors_reach_the_host_with_logging_off(toy_fmus):
     warnings and worse to the host whatever its loggingOn (FMI 2.0 fmi2Instantiate)."""
     runs = _run(_LOGGING_OFF, toy_fmus["toy_mass"])
     assert runs == [[3, [3]], [3, [3]], [3, [3]]], runs
+
+
+_EXCHANGE = _PROLOGUE + """
+fmu, unzip = sys.argv[2], extract(sys.argv[2])
+
+def slave(name):   # the instance's Python slave, its get / set methods counted
+    found = [o for o in gc.get_objects() if type(o).__name__ == "TopDrive"
+             and o.instance_name == name]
+    assert len(found) == 1, found
+    s = found[0]
+    for method in ("get_real", "get_integer", "set_real"):
+        def counted(*args, _f=getattr(s, method), _m=method):
+            calls[_m] = calls.get(_m, 0) + 1
+            return _f(*args)
+        setattr(s, method, counted)
+    return s
+
+calls = {}
+inst = started(fmu, unzip, "td")
+s = slave("td")
+outs, ins = inst.vr("Omega_0", "T_m"), inst.vr("T_0", "Omega_set")
+out = {"bound": s._exchange is not None}
+inst.call("setReal", ins, [1.0e6, 5.5])
+out["u"] = s._u.tolist()
+inst.call("doStep", 0.0, 0.01)
+out["y"] = [inst.call("getReal", outs)[1], inst.call("getInteger", inst.vr("saturated"))[1],
+            s._y.tolist()]
+out["front"] = dict(calls)                               # none of these reached Python
+inst.call("setReal", inst.vr("T_0"), [float("nan")])     # not finite: the slave's business
+out["nan"] = [s._inputs_unchecked, inst.call("doStep", 0.01, 0.01)[0]]
+mixed = inst.call("getReal", outs + inst.vr("J_td"))
+out["mixed"] = [mixed[0], mixed[1][:2] == s._y[:2].tolist()]
+out["forwarded"] = dict(calls)
+del s   # the counted methods hold the old slave in a cycle
+inst.call("reset")
+gc.collect()
+for call in (("setupExperiment", None, 0.0), ("enterInitializationMode",),
+             ("exitInitializationMode",)):
+    inst.call(*call)
+s = slave("td")
+out["reset"] = [s._exchange is not None, inst.call("getReal", outs)[1] == s._y[:2].tolist()]
+inst.call("freeInstance")
+print(json.dumps(out))
+"""
+
+
+def test_front_answers_the_exchange_of_a_macro_step_from_the_slaves_table(project_fmus):
+    """fmi2GetReal / fmi2GetInteger of outputs and fmi2SetReal of inputs go to the slave's
+    arrays through its exchange table without a Python call, and give what the slave
+    holds; a non-finite input, a parameter among the outputs and the instance after
+    fmi2Reset take the slave's own path (its check, its get, its new table)."""
+    out = _run(_EXCHANGE, project_fmus["TopDrive"][0])
+    assert out["bound"] is True
+    assert out["u"] == [1.0e6, 5.5]
+    real, integer, y = out["y"]
+    assert real == y[:2] and integer == [int(y[2])] and y[2] == 1.0   # T_0 > T_max: saturated
+    assert out["front"] == {}
+    assert out["nan"] == [True, 2]                                  # fmi2Discard
+    assert out["mixed"] == [0, True]
+    assert out["forwarded"] == {"set_real": 1, "get_real": 1}
+    assert out["reset"] == [True, True]
