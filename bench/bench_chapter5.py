@@ -7,14 +7,18 @@ Prints the simulated-time / wall-time ratio of
   (goal >= 30) and at 10 x the PDE step, and with a TopDrive in the loop (four FMUs)
   against the three FMUs in the same call (goal: >= 0.75 of their speed),
 and the per-step cost split of the co-simulation: time inside doStep (kernels, adapters,
-pythonfmu) against the FMI get/set calls and the master's own loop.
+pythonfmu) against the FMI get/set calls and the master's own loop, per component for
+the four and three FMUs.
 Run: python3 bench/bench_chapter5.py   (about 30 s; FMUs are built into a temp folder)
-     python3 bench/bench_chapter5.py --against DIR   the monolithic solver, BM and AST,
-     against the source tree DIR, interleaved (bench/against.py)
+     python3 bench/bench_chapter5.py --topdrive   the last block only
+     python3 bench/bench_chapter5.py --against DIR   the monolithic solver and the
+     co-simulation of three and four FMUs, BM and AST, against the source tree DIR,
+     interleaved (bench/against.py)
 """
 from __future__ import annotations
 
 import argparse
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -27,6 +31,9 @@ from drillcosim.presets import chapter5
 from drillcosim.cosim.system import parse_system
 
 
+PAIRS = 5   # chosen: alternating 3- / 4-FMU runs per model (about 10 s on a quiet machine)
+
+
 def monolithic_ratio(model: str, t_end: float = 100.0, topdrive=None) -> float:
     system = chapter5(model=model)
     simulate(initial_model(system, topdrive=topdrive), 0.01)   # compile / load the cache
@@ -37,8 +44,10 @@ def monolithic_ratio(model: str, t_end: float = 100.0, topdrive=None) -> float:
 
 
 def comparison_cases() -> dict:
-    """The monolithic solver at the nominal point, 60 s recorded every 10 ms, BM and AST,
-    as bench/against.py runs them."""
+    """As bench/against.py runs them: the monolithic solver at the nominal point, 60 s
+    recorded every 10 ms, BM and AST; the co-simulation at macro step 1 ms, 5 s, of the
+    three FMUs and with the stiff TopDrive (four FMUs), BM and AST, with the FMUs this
+    tree builds (into a temporary folder, on the first call)."""
     def run(model):
         def go(warm_up: bool):
             system = chapter5(model=model)
@@ -48,7 +57,23 @@ def comparison_cases() -> dict:
             r = simulate(state, t_end, 0.01)
             return t_end, time.perf_counter() - t0, r.status
         return go
-    return {f"chapter5 {model}": run(model) for model in ("BM", "AST")}
+
+    folder = []   # the temporary folder of the FMUs, made on the first co-simulation
+
+    def cosim(model, topdrive):
+        def go(warm_up: bool):
+            if not folder:
+                folder.append(tempfile.TemporaryDirectory())
+                build_all(Path(folder[0].name))
+            t_end = 0.01 if warm_up else 5.0
+            ratio, timing = cosim_ratio(Path(folder[0].name), model, 1e-3, t_end, topdrive)
+            return t_end, timing["total"], "ok"
+        return go
+    cases = {f"chapter5 {model}": run(model) for model in ("BM", "AST")}
+    for model in ("BM", "AST"):
+        cases[f"cosim 3 FMUs {model}"] = cosim(model, None)
+        cases[f"cosim 4 FMUs {model}"] = cosim(model, {})
+    return cases
 
 
 def cosim_ratio(fmu_dir: Path, model: str, macro: float, t_end: float, topdrive=None):
@@ -82,20 +107,50 @@ def main() -> None:
             print(f"  per macro step (AST): doStep {inside / steps * 1e6:.1f} us, FMI get/set "
                   f"{fmi / steps * 1e6:.1f} us, master loop {loop / steps * 1e6:.1f} us")
             print("  " + format_timing(timing).replace("\n", "\n  "))
-        print("co-simulation with a stiff TopDrive ahead of the pipe (four FMUs), macro step "
-              "1 ms, against the three FMUs in the same call (goal >= 0.75):")
-        for model in ("BM", "AST"):
-            three, _ = cosim_ratio(fmus, model, 1e-3, 5.0)
-            four, _ = cosim_ratio(fmus, model, 1e-3, 5.0, topdrive={})
-            print(f"  {model}: simulated/wall = {four:.1f} against {three:.1f}: "
-                  f"ratio {four / three:.2f}")
+        topdrive_block(fmus)
 
+
+def per_step_costs(timing: dict, steps: int) -> str:
+    """doStep / get / set of each component in microseconds per macro step."""
+    return ", ".join(f"{name} {t['do_step'] / steps * 1e6:.1f} / {t['get'] / steps * 1e6:.1f}"
+                     f" / {t['set'] / steps * 1e6:.1f}"
+                     for name, t in timing.items() if name != "total")
+
+
+def topdrive_block(fmus: Path, pairs: int = PAIRS, t_end: float = 5.0) -> None:
+    """The four FMUs (stiff TopDrive ahead of the pipe) against the three, macro step 1 ms:
+    ``pairs`` runs of each, alternating, and the median of the pairs' speed ratios (the
+    machine's drift falls on both alike), with each run's per-component cost."""
+    print(f"co-simulation with a stiff TopDrive ahead of the pipe (four FMUs), macro step "
+          f"1 ms, against the three FMUs in the same call, {pairs} alternating pairs "
+          f"(goal >= 0.75):")
+    steps = round(t_end / 1e-3)
+    for model in ("BM", "AST"):
+        runs = {3: [], 4: []}
+        for _ in range(pairs):
+            for n, topdrive in ((3, None), (4, {})):
+                runs[n].append(cosim_ratio(fmus, model, 1e-3, t_end, topdrive=topdrive))
+        ratios = [four / three for (four, _), (three, _) in zip(runs[4], runs[3])]
+        print(f"  {model}: simulated/wall = {statistics.median(r for r, _ in runs[4]):.1f} "
+              f"against {statistics.median(r for r, _ in runs[3]):.1f} (medians): ratio "
+              f"{statistics.median(ratios):.2f} (median; pairs {min(ratios):.2f}-"
+              f"{max(ratios):.2f})")
+        for n in (3, 4):   # the fastest run's split: the least disturbed by the machine
+            _, timing = max(runs[n], key=lambda run: run[0])
+            print(f"    {n} FMUs, us per macro step, doStep / get / set: "
+                  f"{per_step_costs(timing, steps)}")
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", type=Path, help="source tree to compare with")
+    parser.add_argument("--topdrive", action="store_true",
+                        help="only the four FMUs against the three (the last block)")
     args = parser.parse_args()
-    if args.against:
+    if args.topdrive:
+        with tempfile.TemporaryDirectory() as tmp:
+            build_all(Path(tmp))
+            topdrive_block(Path(tmp))
+    elif args.against:
         from against import compare
         compare(__file__, args.against)
     else:

@@ -16,7 +16,11 @@ error state: there only fmi2Get*, the saved-state calls, fmi2Reset and fmi2FreeI
 are accepted, any other call is refused again (fmi2Error).  Without the front (an FMU
 built without a C compiler, or run on win64 / darwin with pythonfmu's own binaries) the
 states, refusals and logs are the same, but a refused call is answered fmi2OK (doStep:
-fmi2Discard).
+fmi2Discard).  Through the front, the exchange of every macro step (fmi2GetReal /
+fmi2GetInteger of outputs, fmi2SetReal of finite inputs, in a state that allows it) is
+answered by the front itself from the slave's exchange table (:class:`_Exchange`), with
+the values the slave's own hot paths (``get_real``, ``set_real``) would give; every
+other call reaches the slave.
 
 Saved state (canGetAndSetFMUstate, canSerializeFMUstate): fmi2GetFMUstate saves the
 whole instance, the FMI layer (state-machine state, time and its compensation term,

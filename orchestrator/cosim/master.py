@@ -272,9 +272,10 @@ class _Instance:
                 raise _CallFailed(self, g.name, status)
         self.t_set += _time.perf_counter() - t
 
-    def do_step(self, t: float, h: float):
+    def do_step(self, t: ctypes.c_double, h: ctypes.c_double):
+        """fmi2DoStep from t over h (C doubles the loop keeps, so that a step builds none)."""
         t0 = _time.perf_counter()
-        status = self._do_step(self._c, _c_double(t), _c_double(h), _FMI2_TRUE)
+        status = self._do_step(self._c, t, h, _FMI2_TRUE)
         if status > 1:
             raise _CallFailed(self, "fmi2DoStep", status)
         self.t_step += _time.perf_counter() - t0
@@ -403,6 +404,7 @@ class _Run:
         ordered, bounds, time_slot = self.ordered, self.bounds, self.time_slot
         gauss_seidel = s.algorithm == "gauss-seidel"
         take, next_row, commit = values.take, recorder.next_row, recorder.commit
+        t_c, h_c = _c_double(), _c_double(h)   # doStep's arguments
         take(gather, out=next_row())
         commit()
         for k in range(s.n_steps):
@@ -410,17 +412,18 @@ class _Run:
                 return "interrupted", (f"interrupted by {self.stop_signal[0]} before the macro "
                                        f"step from t = {t0 + k * h!r} s")
             t = t0 + k * h
+            t_c.value = t
             try:
                 if gauss_seidel:
                     for inst in ordered:
                         inst.set()
-                        inst.do_step(t, h)
+                        inst.do_step(t_c, h_c)
                         inst.get()
                 else:
                     for inst in ordered:
                         inst.set()
                     for inst in ordered:
-                        inst.do_step(t, h)
+                        inst.do_step(t_c, h_c)
                     for inst in ordered:
                         inst.get()
             except _CallFailed as exc:
