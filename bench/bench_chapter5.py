@@ -119,8 +119,9 @@ def per_step_costs(timing: dict, steps: int) -> str:
 
 def topdrive_block(fmus: Path, pairs: int = PAIRS, t_end: float = 5.0) -> None:
     """The four FMUs (stiff TopDrive ahead of the pipe) against the three, macro step 1 ms:
-    ``pairs`` runs of each, alternating, and the median of the pairs' speed ratios (the
-    machine's drift falls on both alike), with each run's per-component cost."""
+    ``pairs`` runs of each, alternating: the median of the pairs' speed ratios (the
+    machine's drift falls on both alike) and the ratio of the fastest runs (the least
+    disturbed on a shared machine), with the fastest runs' per-component costs."""
     print(f"co-simulation with a stiff TopDrive ahead of the pipe (four FMUs), macro step "
           f"1 ms, against the three FMUs in the same call, {pairs} alternating pairs "
           f"(goal >= 0.75):")
@@ -131,10 +132,12 @@ def topdrive_block(fmus: Path, pairs: int = PAIRS, t_end: float = 5.0) -> None:
             for n, topdrive in ((3, None), (4, {})):
                 runs[n].append(cosim_ratio(fmus, model, 1e-3, t_end, topdrive=topdrive))
         ratios = [four / three for (four, _), (three, _) in zip(runs[4], runs[3])]
+        best = {n: max(r for r, _ in runs[n]) for n in (3, 4)}
         print(f"  {model}: simulated/wall = {statistics.median(r for r, _ in runs[4]):.1f} "
               f"against {statistics.median(r for r, _ in runs[3]):.1f} (medians): ratio "
               f"{statistics.median(ratios):.2f} (median; pairs {min(ratios):.2f}-"
-              f"{max(ratios):.2f})")
+              f"{max(ratios):.2f}); fastest runs {best[4]:.1f} against {best[3]:.1f}: "
+              f"ratio {best[4] / best[3]:.2f}")
         for n in (3, 4):   # the fastest run's split: the least disturbed by the machine
             _, timing = max(runs[n], key=lambda run: run[0])
             print(f"    {n} FMUs, us per macro step, doStep / get / set: "
