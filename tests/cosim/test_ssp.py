@@ -30,17 +30,19 @@ LABEL = 'say "a" & <b>\n\ttab'   # XML's special characters, a line break and a 
 @pytest.fixture(scope="module")
 def files(drill_fmus, tmp_path_factory):
     """System files and their packages (written by `drillcosim ssp export`): the chapter-5
-    AST string for 50 PDE steps, Gauss-Seidel and Jacobi, and Gauss-Seidel with TopDrive and
-    Drawworks ahead of the pipe (rig), and two toy gains in a loop
+    AST string for 50 PDE steps, Gauss-Seidel and Jacobi, and both with TopDrive and
+    Drawworks ahead of the pipe (rig, rig_jacobi), and two toy gains in a loop
     (Jacobi, 20 steps) with parameters of every FMI type."""
     out = tmp_path_factory.mktemp("ssp")
     gain = build_fmu(Path(__file__).with_name("toy_gain.py"), out / "fmus")
     s = chapter5(model="AST")
     paths = {alg: write_system_file(system_description(s, drill_fmus, 0.05, algorithm=alg),
                                     out / f"ch5_{alg}.toml") for alg in ("gauss-seidel", "jacobi")}
-    paths["rig"] = write_system_file(
-        system_description(s, drill_fmus, 0.05, topdrive={"controller": "ztorque"},
-                           drawworks={"mode": "rop"}), out / "ch5_rig.toml")
+    for key, alg in (("rig", "gauss-seidel"), ("rig_jacobi", "jacobi")):
+        paths[key] = write_system_file(
+            system_description(s, drill_fmus, 0.05, algorithm=alg,
+                               topdrive={"controller": "ztorque"}, drawworks={"mode": "rop"}),
+            out / f"ch5_{key}.toml")
     gains = dict(
         stop_time=1.0, macro_step=0.05, algorithm="jacobi", order=["g2", "g1"],
         outputs=["g1.y", "g2.y", "g1.n_label", "g2.n_label"], limits={"g1.y": [-10.0, 10.0]},
@@ -120,7 +122,7 @@ def test_the_master_runs_the_package_as_the_system_file(files, tmp_path, system)
         np.testing.assert_array_equal(runs["package"].values[name], column, err_msg=name)
 
 
-@pytest.mark.parametrize("key", ["jacobi", "gains"])
+@pytest.mark.parametrize("key", ["jacobi", "rig_jacobi", "gains"])
 def test_libcosim_and_fmpy_run_the_package_as_the_masters_jacobi(files, key):
     paths, packages = files
     ours = simulate(load_system(paths[key]))
