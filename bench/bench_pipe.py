@@ -30,12 +30,11 @@ N_BLADES = 6  # Table B.2
 
 
 @numba.njit
-def _pipe_loop(alpha_a, beta_a, alpha_t, beta_t, n, V_L, Omega_L, H_0, Omega_0,
-               C_a, C_t, dt, k_a, k_t, Z_a, Z_t):
+def _pipe_loop(alpha_a, beta_a, alpha_t, beta_t, n, V_L, Omega_L, H_0, Omega_0, c):
     W = 0.0
     for _ in range(n):
         W += kernels.pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
-                               C_a, C_t, dt, k_a, k_t, Z_a, Z_t)[0]
+                               c)[0]
     return W
 
 
@@ -65,7 +64,7 @@ def main():
     g = s.grid
     arrays = (s.alpha_a, s.beta_a, s.alpha_t, s.beta_t)
     inputs = (V_0, rig.Omega_0, rig.H_0, rig.Omega_0)
-    consts = (g.C_a, g.C_t, g.dt, pipe.k_a, pipe.k_t, pipe.Z_a, pipe.Z_t)
+    consts = (s.constants(g.dt),)
 
     n_theta = n_theta_courant_one(rig.Omega_0, N_BLADES, g.dt)
     upsilon = np.empty(n_theta + 1)

@@ -148,6 +148,15 @@ def upwind_family(alpha, beta, C, dt, k):
 
 # --- the pipe step of Algorithm 5.1 ----------------------------------------------------
 
+CONSTANTS = ("C_a", "C_t", "dt", "k_a", "k_t", "Z_a", "Z_t", "mu_m", "m_ratio", "r_po")
+"""The pipe's scalar constants, in the order of the array c of :func:`pipe_steps`: the
+grid's Courant numbers and step, damping, impedances, and for the wall friction of a
+deviated well mu_s / (rho A) [m/kg], the mass ratio
+m_t / m_a = J / (A r_po^2) and r_po [m] (:mod:`.deviation`)."""
+C_A, C_T, DT, K_A, K_T, Z_A, Z_T, MU_M, M_RATIO, R_PO = range(10)
+"""Indices of :data:`CONSTANTS` in c."""
+
+
 @numba.njit(cache=True)
 def boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t):
     """(W_L, T_L, T_0, V_0) of the current level: interface force and torque (5.43a/b),
@@ -161,14 +170,18 @@ def boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t):
     return W_L, T_L, T_0, V_0
 
 
-@numba.njit(cache=True)
-def transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
-                       C_a, C_t, dt, k_a, k_t, Z_a, Z_t):
+@numba.njit(cache=True, inline="always")
+def transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c):
     """Steps 9, 1, 8 of Algorithm 5.1 in place: upwind (5.35) of the four families, then
     on the new level the top conditions (5.32a/b) with H_0, Omega_0 and the bottom
-    conditions (5.33a/b) with V_L, Omega_L (all four inputs at t^{n+1})."""
-    upwind_family(alpha_a, beta_a, C_a, dt, k_a)
-    upwind_family(alpha_t, beta_t, C_t, dt, k_t)
+    conditions (5.33a/b) with V_L, Omega_L (all four inputs at t^{n+1}); c holds the
+    constants of :data:`CONSTANTS` (indices C_A .. Z_T).  Inlined into its callers
+    (``inline="always"``, as :func:`pipe_step`): each numba call with array arguments
+    reference-counts every array, and the extra call layer cost the chapter-5 loop
+    ~25% of its speed (bench/bench_ch5_pieces.py)."""
+    Z_a = c[Z_A]
+    upwind_family(alpha_a, beta_a, c[C_A], c[DT], c[K_A])
+    upwind_family(alpha_t, beta_t, c[C_T], c[DT], c[K_T])
     N_a = alpha_a.shape[0] - 1
     N_t = alpha_t.shape[0] - 1
     alpha_a[0] = alpha_top_hookload(beta_a[0], H_0, Z_a)
@@ -177,19 +190,18 @@ def transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omeg
     beta_t[N_t] = velocity_end(alpha_t[N_t], Omega_L)
 
 
-@numba.njit(cache=True)
-def pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
-              C_a, C_t, dt, k_a, k_t, Z_a, Z_t):
+@numba.njit(cache=True, inline="always")
+def pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c):
     """Advance the pipe from t^n to t^{n+1}: steps 9, 1, 8, 2 of Algorithm 5.1.
 
     Upwind (5.35) of the four families, then on the new level the top conditions (5.32a/b)
     with H_0, Omega_0 and the bottom conditions (5.33a/b) with the interface velocities
-    V_L, Omega_L (all four inputs at t^{n+1}), then W_L, T_L by (5.43a/b).  Arrays are
-    updated in place; returns (W_L, T_L, T_0, V_0) at t^{n+1}.
+    V_L, Omega_L (all four inputs at t^{n+1}), then W_L, T_L by (5.43a/b); c holds the
+    constants of :data:`CONSTANTS`.  Arrays are updated in place; returns (W_L, T_L, T_0,
+    V_0) at t^{n+1}.
     """
-    transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
-                       C_a, C_t, dt, k_a, k_t, Z_a, Z_t)
-    return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t)
+    transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)
+    return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, c[Z_A], c[Z_T])
 
 
 @numba.njit(cache=True)
@@ -200,10 +212,9 @@ def deviated_pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omeg
     splitting step that keeps the end conditions), then W_L, T_L (5.43a/b).  c holds the
     constants of :data:`CONSTANTS`; dev_a, dev_t the per-node records of
     :func:`deviation.deviation_records`."""
-    transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
-                       c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+    transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)
     well_source(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t)
-    return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, c[5], c[6])
+    return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, c[Z_A], c[Z_T])
 
 
 @numba.njit(cache=True, inline="always")
@@ -214,8 +225,7 @@ def pipe_update(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c,
     if dev_a.shape[0] > 0:
         return deviated_pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
                                   Omega_0, c, dev_a, dev_t)
-    return pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0,
-                     c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+    return pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)
 
 
 @numba.njit(cache=True)
@@ -225,13 +235,6 @@ def write_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t, y):
     y[0], y[1], y[2], y[3] = boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t)
     y[4] = alpha_a[alpha_a.shape[0] - 1]
     y[5] = alpha_t[alpha_t.shape[0] - 1]
-
-
-CONSTANTS = ("C_a", "C_t", "dt", "k_a", "k_t", "Z_a", "Z_t", "mu_m", "m_ratio", "r_po")
-"""The pipe's scalar constants, in the order of the array c of :func:`pipe_steps`: the
-grid's Courant numbers and step, damping, impedances, and for the wall friction of a
-deviated well mu_s / (rho A) [m/kg], the mass ratio
-m_t / m_a = J / (A r_po^2) and r_po [m] (:mod:`.deviation`)."""
 
 
 @numba.njit(cache=True)
@@ -249,7 +252,7 @@ def pipe_steps(m, alpha_a, beta_a, alpha_t, beta_t, u, c, dev_a, dev_t, y):
     if not (math.isfinite(V_L) and math.isfinite(Omega_L) and math.isfinite(H_0)
             and math.isfinite(Omega_0)):
         return -1
-    Z_a, Z_t = c[5], c[6]
+    Z_a, Z_t = c[Z_A], c[Z_T]
     for k in range(m):
         W_L, T_L, T_0, V_0 = pipe_update(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
                                          Omega_0, c, dev_a, dev_t)
@@ -288,15 +291,18 @@ def steady_family(alpha, beta, v_0, f_0, k, Z, c, dx):
 
 
 @numba.njit(cache=True)
-def steady_state(alpha_a, beta_a, alpha_t, beta_t, V_0, H_0, Omega_0, T_0,
-                 k_a, k_t, Z_a, Z_t, c_a, c_t, dx_a, dx_t):
+def steady_state(alpha_a, beta_a, alpha_t, beta_t, top, axial, torsion):
     """Steady drilling state of the pipe (Appendix C.1), in place.
 
     Uniform V = V_0 with W(0) = -H_0 (5.5a), uniform Omega = Omega_0 with surface torque
     T(0) = T_0; the bottom conditions then hold with V_L = V_0, Omega_L = Omega_0.
+    top = (V_0, H_0, Omega_0, T_0); axial = (k_a, Z_a, c_a, dx_a) and torsion = (k_t,
+    Z_t, c_t, dx_t) are each family's damping, impedance, wave speed and node spacing, as
+    :func:`steady_family` takes them.
     """
-    steady_family(alpha_a, beta_a, V_0, -H_0, k_a, Z_a, c_a, dx_a)
-    steady_family(alpha_t, beta_t, Omega_0, T_0, k_t, Z_t, c_t, dx_t)
+    V_0, H_0, Omega_0, T_0 = top
+    steady_family(alpha_a, beta_a, V_0, -H_0, axial[0], axial[1], axial[2], axial[3])
+    steady_family(alpha_t, beta_t, Omega_0, T_0, torsion[0], torsion[1], torsion[2], torsion[3])
 
 
 # --- energy ----------------------------------------------------------------------------

@@ -65,8 +65,9 @@ class PipeStepper:
         s = cls(params, grid, t0)
         p, g = s.params, s.grid
         if s.dev_a.shape[0] == 0:
-            kernels.steady_state(s.alpha_a, s.beta_a, s.alpha_t, s.beta_t, V_0, H_0, Omega_0,
-                                 T_0, p.k_a, p.k_t, p.Z_a, p.Z_t, p.c_a, p.c_t, g.dx_a, g.dx_t)
+            kernels.steady_state(s.alpha_a, s.beta_a, s.alpha_t, s.beta_t,
+                                 (V_0, H_0, Omega_0, T_0), (p.k_a, p.Z_a, p.c_a, g.dx_a),
+                                 (p.k_t, p.Z_t, p.c_t, g.dx_t))
         else:
             W, T = steady_profile(p, g, s.dev_a, s.dev_t, V_0, Omega_0, -H_0, T_0, True)
             kernels.to_invariants(np.full(g.N_a + 1, float(V_0)), W, p.Z_a, s.alpha_a, s.beta_a)

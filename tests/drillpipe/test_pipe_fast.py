@@ -57,7 +57,8 @@ def test_pipe_step_equals_reference_over_random_steps(N_a, N_t):
     for _ in range(STEPS):
         inputs = (rng.normal(0.01, 0.01), rng.normal(6.0, 2.0), rng.normal(5e4, 1e4),
                   rng.normal(6.0, 1.0))
-        assert K.pipe_step(*fast, *inputs, *consts) == reference_step(*ref, *inputs, *consts)
+        assert (K.pipe_step(*fast, *inputs, np.array([*consts, 0.0, 0.0, 0.0]))
+                == reference_step(*ref, *inputs, *consts))
     for x, y in zip(fast, ref):
         np.testing.assert_array_equal(x, y)
 

@@ -17,8 +17,13 @@ def _state():
     return [RNG.normal(size=n) for n in (G.N_a + 1, G.N_a + 1, G.N_t + 1, G.N_t + 1)]
 
 
+def _consts(C_a=G.C_a, C_t=G.C_t, dt=G.dt, k_a=0.3, k_t=0.2):
+    """The constants c of kernels.CONSTANTS (no wall friction: the vertical pipe)."""
+    return np.array([C_a, C_t, dt, k_a, k_t, P.Z_a, P.Z_t, 0.0, 0.0, 0.0])
+
+
 def _scalars():
-    return (0.01, 6.0, 56.6e3, 2 * np.pi, G.C_a, G.C_t, G.dt, 0.3, 0.2, P.Z_a, P.Z_t)
+    return (0.01, 6.0, 56.6e3, 2 * np.pi, _consts())
 
 
 def _copy(arrays):
@@ -58,7 +63,7 @@ def test_parity_array_kernels():
     outs = []
     for f in (K.steady_state, K.steady_state.py_func):
         arrays = [np.empty_like(x) for x in s]
-        f(*arrays, 0.01, 56.6e3, 6.0, 1e4, 0.3, 0.2, P.Z_a, P.Z_t, P.c_a, P.c_t, G.dx_a, G.dx_t)
+        f(*arrays, (0.01, 56.6e3, 6.0, 1e4), (0.3, P.Z_a, P.c_a, G.dx_a), (0.2, P.Z_t, P.c_t, G.dx_t))
         outs.append(arrays)
     for x, y in zip(*outs):
         np.testing.assert_array_equal(x, y)
@@ -94,8 +99,7 @@ def test_invariants_round_trip_and_definition():
 def test_boundary_conditions_hold_on_the_new_level():
     s = _state()
     V_L, Omega_L, H_0, Omega_0 = 0.02, 5.5, 4.2e4, 6.5
-    W_L, T_L, T_0, V_0 = K.pipe_step(*s, V_L, Omega_L, H_0, Omega_0, G.C_a, G.C_t, G.dt,
-                                     0.3, 0.2, P.Z_a, P.Z_t)
+    W_L, T_L, T_0, V_0 = K.pipe_step(*s, V_L, Omega_L, H_0, Omega_0, _consts())
     a_a, b_a, a_t, b_t = s
     tol = 1e-13  # a few ulps of the O(1) invariants
     assert K.force(a_a[0], b_a[0], P.Z_a) == pytest.approx(-H_0, rel=tol)          # (5.5a)
@@ -110,19 +114,17 @@ def test_boundary_conditions_hold_on_the_new_level():
 def test_pipe_step_inside_an_njit_loop_equals_python_loop():
     # The monolithic solver calls pipe_step from compiled code; same numbers bit for bit.
     @numba.njit
-    def run(a_a, b_a, a_t, b_t, n, C_a, C_t, dt, Z_a, Z_t):
+    def run(a_a, b_a, a_t, b_t, n, c):
         W_L = 0.0
         for i in range(n):
-            W_L = K.pipe_step(a_a, b_a, a_t, b_t, 0.01, 6.0, 5e4 + i, 6.0,
-                              C_a, C_t, dt, 0.3, 0.2, Z_a, Z_t)[0]
+            W_L = K.pipe_step(a_a, b_a, a_t, b_t, 0.01, 6.0, 5e4 + i, 6.0, c)[0]
         return W_L
 
     s = _state()
     a, b = _copy(s), _copy(s)
-    W_jit = run(*a, 50, G.C_a, G.C_t, G.dt, P.Z_a, P.Z_t)
+    W_jit = run(*a, 50, _consts())
     for i in range(50):
-        W_py = K.pipe_step(*b, 0.01, 6.0, 5e4 + i, 6.0, G.C_a, G.C_t, G.dt, 0.3, 0.2,
-                           P.Z_a, P.Z_t)[0]
+        W_py = K.pipe_step(*b, 0.01, 6.0, 5e4 + i, 6.0, _consts())[0]
     assert W_jit == W_py
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
