@@ -17,9 +17,9 @@ Convention (eq. 4.8, read with k* the *largest* k such that U_b >= L_{k-1}; the 
   layer", Algorithm B.1 and Sec. B.2), and below L_K it stays in layer K.
 
 Every layer must be at least as thick as the bit (H_k >= b), so that the bit engages at
-most two layers (Sec. 4.2.1.2).  :meth:`Formation.arrays` gives the njit form
-(interfaces and property arrays); :func:`layer_state` and :func:`formation_law` are the
-per-step kernels.
+most two layers (Sec. 4.2.1.2).  :meth:`Formation.arrays` gives the njit form, one 2-D
+array ``rows`` (rows ROW_L .. ROW_MU); :func:`layer_state` and :func:`formation_law` are
+the per-step kernels.
 """
 from __future__ import annotations
 
@@ -30,19 +30,17 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .laws import bit_constants, transition_law
+from .laws import (BIT_A, BIT_B, BIT_L_N, BIT_N, BIT_XI, BIT_ZETA_STAR, bit_constants,
+                   transition_law)
 from .params import BitParams, BitRockParams, RockLayer
-from .profile import Profile, engaged_fractions, profile_for
+from .profile import Profile, engaged_fractions, profile_for, search_right
 from ..common.validation import ParameterError, Validated, check_range, param
 
 
-class FormationArrays(NamedTuple):
-    """njit form of a formation: interfaces L (K+1,), per-layer eps, sigma, mu (K,)."""
-
-    L: np.ndarray
-    eps: np.ndarray
-    sigma: np.ndarray
-    mu: np.ndarray
+ROW_L, ROW_EPS, ROW_SIGMA, ROW_MU = range(4)
+"""Rows of the njit form of a formation (:meth:`Formation.arrays`), one (4, K+1) float
+array: the interfaces L_0 .. L_K, then per layer k = 1..K (column k - 1) eps, sigma, mu;
+the property rows' last column is NaN (no layer below L_K)."""
 
 
 @dataclass(frozen=True)
@@ -85,12 +83,13 @@ class Formation(Validated):
         """Interface depths L_0 = 0, L_k = L_{k-1} + H_k (K+1 entries; L_K may be inf)."""
         return np.concatenate(([0.0], np.cumsum([layer.thickness for layer in self.layers])))
 
-    def arrays(self) -> FormationArrays:
-        """Interfaces and property arrays for the njit kernels."""
-        return FormationArrays(self.interfaces,
-                               np.array([x.epsilon for x in self.layers]),
-                               np.array([x.sigma for x in self.layers]),
-                               np.array([x.mu for x in self.layers]))
+    def arrays(self) -> np.ndarray:
+        """The rows ROW_L .. ROW_MU for the njit kernels."""
+        rows = np.full((4, len(self.layers) + 1), np.nan)
+        rows[ROW_L] = self.interfaces
+        for r, name in ((ROW_EPS, "epsilon"), (ROW_SIGMA, "sigma"), (ROW_MU, "mu")):
+            rows[r, :-1] = [getattr(x, name) for x in self.layers]
+        return rows
 
     def state(self, U_b: float, bit: BitParams, profile: Profile | None = None) -> "LayerState":
         """Layers and engagement at bit position U_b (convenience over :func:`layer_state`)."""
@@ -100,8 +99,7 @@ class Formation(Validated):
         U_b = check_range("U_b", U_b)
         profile = profile_for(bit) if profile is None else profile
         bit_constants(bit, profile)  # checks that the profile's height is b/a
-        table = profile.table()
-        return LayerState(*layer_state(U_b, *self.arrays(), bit.b, bit.a, *table))
+        return LayerState(*layer_state(U_b, self.arrays(), bit.b, bit.a, profile.table()))
 
 
 class LayerState(NamedTuple):
@@ -122,41 +120,44 @@ class LayerState(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def locate(U_b, L, b):
+def locate(U_b, rows, b):
     """Layer index k* (1-based) and engagement Z_b = min(b, U_b - L_{k*-1}), eq. (4.8).
 
-    L holds the K+1 interfaces; in layer 1 (and above it) Z_b = b (see the module doc).
+    rows: the formation's (ROW_L holds the K+1 interfaces); in layer 1 (and above it)
+    Z_b = b (see the module doc).
     """
-    K = L.shape[0] - 1
-    k = np.searchsorted(L, U_b, side="right")
+    K = rows.shape[1] - 1
+    k = search_right(rows, ROW_L, U_b)
     k = max(1, min(K, k))
     if k == 1:
         return 1, b
-    return k, min(b, U_b - L[k - 1])
+    return k, min(b, U_b - rows[ROW_L, k - 1])
 
 
 @njit(cache=True, inline="always")
-def layer_state(U_b, L, eps, sigma, mu, b, a, u_tab, thz_tab, thx_tab):
+def layer_state(U_b, rows, b, a, tab):
     """Layers engaged at position U_b and the engagement radius q = f^{-1}(Z_b / a).
 
-    Eqs. (4.8), (4.2)-(4.4), (4.12), (4.18).  Upper layer k*-1 and lower layer k*; in
-    layer 1 both are layer 1.  Returns the fields of :class:`LayerState`.
+    Eqs. (4.8), (4.2)-(4.4), (4.12), (4.18), for the formation's rows (ROW_L .. ROW_MU),
+    the bit height b and radius a and the profile table ``tab``
+    (:meth:`~drillcosim.fmus.bitrock.profile.Profile.table`).  Upper layer k*-1 and lower
+    layer k*; in layer 1 both are layer 1.  Returns the fields of :class:`LayerState`.
     """
-    k, Z_b = locate(U_b, L, b)
-    q, thz, thx = engaged_fractions(Z_b / a, u_tab, thz_tab, thx_tab)
+    k, Z_b = locate(U_b, rows, b)
+    q, thz, thx = engaged_fractions(Z_b / a, tab)
     lo = k - 1
     up = max(0, k - 2)
-    return (k, Z_b, q, thz, thx, eps[up], sigma[up], mu[up], eps[lo], sigma[lo], mu[lo])
+    return (k, Z_b, q, thz, thx, rows[ROW_EPS, up], rows[ROW_SIGMA, up], rows[ROW_MU, up],
+            rows[ROW_EPS, lo], rows[ROW_SIGMA, lo], rows[ROW_MU, lo])
 
 
 @njit(cache=True, inline="always")
-def formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
-                  u_tab, thz_tab, thx_tab):
+def formation_law(U_b, d, rows, c, tab):
     """Interface law at bit position U_b and depth of cut d in a layered formation.
 
-    Arguments: U_b, d, the :class:`FormationArrays`, the bit height b, the
-    :class:`~drillcosim.fmus.bitrock.laws.BitConstants` (a, n, l_n, zeta*, xi) and the
-    :class:`~drillcosim.fmus.bitrock.profile.ProfileTable`.
+    Arguments: U_b, d, the formation's ``rows`` (:meth:`Formation.arrays`), the bit's
+    constants ``c`` (:func:`~drillcosim.fmus.bitrock.laws.bit_array`, layout BIT_B ..)
+    and the profile table ``tab`` (:meth:`~drillcosim.fmus.bitrock.profile.Profile.table`).
 
     :func:`layer_state` (4.8) then :func:`~drillcosim.fmus.bitrock.laws.transition_law` (4.9-4.20).
     Returns (W_c, T_c, W_f_max, beta, k*, Z_b).
@@ -167,8 +168,8 @@ def formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi,
     ~1500x to ~2100x real time).
     """
     k, Z_b, q, thz, thx, eps_u, sigma_u, mu_u, eps_l, sigma_l, mu_l = layer_state(
-        U_b, L, eps, sigma, mu, b, a, u_tab, thz_tab, thx_tab)
-    W_c, T_c, W_f_max, beta = transition_law(d, q, thz, thx, a, n, l_n, zeta_star, xi,
-                                             eps_u, sigma_u, mu_u, eps_l, sigma_l, mu_l)
+        U_b, rows, c[BIT_B], c[BIT_A], tab)
+    W_c, T_c, W_f_max, beta = transition_law(
+        d, q, thz, thx, (c[BIT_A], c[BIT_N], c[BIT_L_N], c[BIT_ZETA_STAR], c[BIT_XI]),
+        (eps_u, sigma_u, mu_u), (eps_l, sigma_l, mu_l))
     return W_c, T_c, W_f_max, beta, k, Z_b
-

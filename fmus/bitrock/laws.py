@@ -27,6 +27,7 @@ njit loop, no allocation) or equal-shape float arrays, and return tuples
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -50,15 +51,19 @@ def homogeneous_law(d, a, n, l_n, zeta_star, xi, eps, sigma, mu):
 
 
 @njit(cache=True)
-def transition_law(d, q, thz_l, thx_l, a, n, l_n, zeta_star, xi,
-                   eps_u, sigma_u, mu_u, eps_l, sigma_l, mu_l):
+def transition_law(d, q, thz_l, thx_l, bit, upper, lower):
     """Two layers, upper (u) = k-1 and lower (l) = k, engagement radius q = r_b.
 
     T_c (3.9 / 4.9), W_c (3.14 / 4.10), W_f_max (3.17 / 4.13, 4.15), beta (3.23 / 4.16, 4.20),
     with thz_l = theta_zeta^l(q) (3.13 / 4.12) and thx_l = theta_xi^l(q) (3.21 / 4.18).
-    q = 0 is the upper layer's homogeneous law, q = 1 the lower layer's.
-    Returns (W_c, T_c, W_f_max, beta).
+    bit = (a, n, l_n, zeta*, xi) as :class:`BitConstants`; upper, lower = (eps, sigma, mu)
+    of the two layers (tuples of numbers: passed by value, no reference counting in a
+    compiled caller).  q = 0 is the upper layer's homogeneous law, q = 1 the lower
+    layer's.  Returns (W_c, T_c, W_f_max, beta).
     """
+    a, n, l_n, zeta_star, xi = bit
+    eps_u, sigma_u, mu_u = upper
+    eps_l, sigma_l, mu_l = lower
     T_c = 0.5 * a * a * d * (eps_u * (1.0 - q * q) + eps_l * q * q)
     W_c = a * zeta_star * d * (eps_u * (1.0 - thz_l) + eps_l * thz_l)
     sigma_q = sigma_u * (1.0 - q) + sigma_l * q
@@ -93,6 +98,18 @@ def bit_constants(bit: BitParams, profile: Profile | None = None) -> BitConstant
     return BitConstants(bit.a, float(bit.n), bit.l_n, bit.zeta * profile.theta_zeta, profile.xi)
 
 
+BIT_B, BIT_A, BIT_N, BIT_L_N, BIT_ZETA_STAR, BIT_XI, BIT_BLADE_ANGLE = range(7)
+"""Layout of the bit's constants array c (:func:`bit_array`) that the compiled interface
+laws take: bit height b, the :class:`BitConstants` (a, n, l_n, zeta*, xi) and the blade
+angle 2 pi / n of the delay model (2.8)."""
+
+
+def bit_array(bit: BitParams, profile: Profile | None = None) -> np.ndarray:
+    """The constants c of ``bit`` in the layout BIT_B .. BIT_BLADE_ANGLE."""
+    c = bit_constants(bit, profile)
+    return np.array([bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, 2.0 * math.pi / c.n])
+
+
 def _as_arrays(*xs):
     arrs = np.broadcast_arrays(*[np.asarray(x, dtype=float) for x in xs])
     return arrs[0].shape, [np.ascontiguousarray(x).ravel() for x in arrs]
@@ -115,8 +132,7 @@ def two_layer_law(d, u, bit: BitParams, upper: RockLayer, lower: RockLayer,
     c = bit_constants(bit, profile)
     shape, (d, u) = _as_arrays(d, u)
     q = profile.q_of_u(u)
-    out = transition_law(d, q, profile.theta_zeta_l(q), profile.theta_xi_l(q),
-                         c.a, c.n, c.l_n, c.zeta_star, c.xi,
-                         upper.epsilon, upper.sigma, upper.mu,
-                         lower.epsilon, lower.sigma, lower.mu)
+    out = transition_law(d, q, profile.theta_zeta_l(q), profile.theta_xi_l(q), c,
+                         (upper.epsilon, upper.sigma, upper.mu),
+                         (lower.epsilon, lower.sigma, lower.mu))
     return InterfaceLaw(*(np.broadcast_to(x, d.shape).reshape(shape) for x in out))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import Callable, NamedTuple
+from typing import Callable
 
 import numpy as np
 from numba import njit
@@ -46,15 +46,10 @@ def check_array_range(name: str, x, lo: float, hi: float) -> np.ndarray:
     return arr
 
 
-class ProfileTable(NamedTuple):
-    """Engagement u = f(q_i) and engaged fractions on the uniform grid q_i = i/(N-1).
-
-    The arrays are what njit kernels take (:func:`engaged_fractions`).
-    """
-
-    u_tab: np.ndarray
-    thz_tab: np.ndarray
-    thx_tab: np.ndarray
+TAB_U, TAB_THZ, TAB_THX = range(3)
+"""Rows of a profile table (:meth:`Profile.table`), one 2-D float array (3, N): the
+engagement u = f(q_i) and the engaged fractions theta_zeta^l(q_i), theta_xi^l(q_i) on the
+uniform grid q_i = i/(N-1), as the njit kernels take it (:func:`engaged_fractions`)."""
 
 
 class Profile:
@@ -121,8 +116,9 @@ class Profile:
         u = check_array_range("u", u, 0.0, self.u_max)
         return bisect_q_of_u(self, u)
 
-    def table(self, n: int = TABLE_POINTS) -> ProfileTable:
-        """Tabulate u = f(q), theta_zeta^l(q), theta_xi^l(q) on q_i = i/(n-1)."""
+    def table(self, n: int = TABLE_POINTS) -> np.ndarray:
+        """Tabulate u = f(q), theta_zeta^l(q), theta_xi^l(q) on q_i = i/(n-1): the rows
+        TAB_U, TAB_THZ, TAB_THX of one (3, n) array."""
         n = int(check_range("n", n, 2))
         q = np.linspace(0.0, 1.0, n)
         u_tab = np.asarray(self.f(q), dtype=float)
@@ -130,7 +126,7 @@ class Profile:
         thz = np.asarray(self.theta_zeta_l(q), dtype=float)
         thx = np.asarray(self.theta_xi_l(q), dtype=float)
         thz[0], thz[-1], thx[0], thx[-1] = 0.0, 1.0, 0.0, 1.0
-        return ProfileTable(u_tab, thz, thx)
+        return np.stack((u_tab, thz, thx))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, u_max={self.u_max:g})"
@@ -344,21 +340,38 @@ def check_profile_height(profile: Profile, bit) -> None:
 
 
 @njit(cache=True, inline="always")
-def engaged_fractions(u, u_tab, thz_tab, thx_tab):
+def search_right(rows, r, x):
+    """np.searchsorted(rows[r], x, side="right") on row r of a 2-D array with its rows
+    sorted and free of NaN: the number of entries <= x (NaN x sorts last, as in numpy).
+    A bisection over the row in place: taking the row out as an array (a view) would
+    reference-count the table at every call."""
+    lo, hi = 0, rows.shape[1]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < rows[r, mid]:   # False for NaN x: it sorts last
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True, inline="always")
+def engaged_fractions(u, tab):
     """q = f^{-1}(u) (3.6 / 4.4) and theta_zeta^l(q), theta_xi^l(q) (3.13, 3.21 / 4.12, 4.18).
 
-    Linear interpolation in a :class:`ProfileTable` (uniform grid q_i = i/(N-1), u_tab
-    increasing).  u >= f(1) gives the bit wholly in the lower layer (1, 1, 1), u <= 0
-    wholly in the upper layer (0, 0, 0).  Returns (q, theta_zeta^l, theta_xi^l).
+    Linear interpolation in a profile table ``tab`` (rows TAB_U, TAB_THZ, TAB_THX of
+    :meth:`Profile.table`: uniform grid q_i = i/(N-1), u increasing).  u >= f(1) gives the
+    bit wholly in the lower layer (1, 1, 1), u <= 0 wholly in the upper layer (0, 0, 0).
+    Returns (q, theta_zeta^l, theta_xi^l).
     """
-    m = u_tab.shape[0] - 1
-    if u >= u_tab[m]:
+    m = tab.shape[1] - 1
+    if u >= tab[TAB_U, m]:
         return 1.0, 1.0, 1.0
     if u <= 0.0:
         return 0.0, 0.0, 0.0
-    i = np.searchsorted(u_tab, u, side="right") - 1
-    w = (u - u_tab[i]) / (u_tab[i + 1] - u_tab[i])
+    i = search_right(tab, TAB_U, u) - 1
+    w = (u - tab[TAB_U, i]) / (tab[TAB_U, i + 1] - tab[TAB_U, i])
     q = (i + w) / m
-    thz = thz_tab[i] + w * (thz_tab[i + 1] - thz_tab[i])
-    thx = thx_tab[i] + w * (thx_tab[i + 1] - thx_tab[i])
+    thz = tab[TAB_THZ, i] + w * (tab[TAB_THZ, i + 1] - tab[TAB_THZ, i])
+    thx = tab[TAB_THX, i] + w * (tab[TAB_THX, i + 1] - tab[TAB_THX, i])
     return q, thz, thx

@@ -54,7 +54,7 @@ from numba import njit
 
 from .delay import DelayHistory, delay_step
 from .formation import Formation, formation_law
-from .laws import bit_constants
+from .laws import BIT_A, BIT_BLADE_ANGLE, BIT_N, bit_array, bit_constants
 from .params import BitRockParams
 from .profile import profile_for
 from .transport import (CutSurface, SubstepBoundError, depth_of_cut_per_blade, too_fast_message,
@@ -101,27 +101,24 @@ def contact_rules(d, lag, no_cut, W_c, T_c, W_f_max):
 
 
 @njit(cache=True, inline="always")
-def interface_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
-                  thx_tab):
+def interface_law(U_b, d, rows, c, tab):
     """W_c, T_c, W_f_max, f_ratio, k*, Z_b at bit position U_b and total depth of cut d.
 
-    :func:`~drillcosim.fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts;
-    zero cutting force and wear-flat bound in bit bounce (:func:`contact_rules`).
+    :func:`~drillcosim.fmus.bitrock.formation.formation_law` (4.8-4.20) while the bit cuts,
+    with the formation's rows, the bit's constants c and the profile table as it takes
+    them; zero cutting force and wear-flat bound in bit bounce (:func:`contact_rules`).
     """
-    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
-                                                        zeta_star, xi, u_tab, thz_tab, thx_tab)
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, rows, c, tab)
     W_c, T_c, W_f_max = contact_rules(d, 0.0, False, W_c, T_c, W_f_max)
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
 
 @njit(cache=True, inline="always")
-def delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab,
-              thz_tab, thx_tab):
+def delay_law(U_b, d, lag, no_cut, rows, c, tab):
     """:func:`interface_law` under the delay model (2.7-2.8): with ``no_cut`` the blades cut
     nothing while the bit is behind its cut front (W_c = T_c = 0, the wear-flat law kept).
     Inlined into its callers (see :func:`~drillcosim.fmus.bitrock.formation.formation_law`)."""
-    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, L, eps, sigma, mu, b, a, n, l_n,
-                                                        zeta_star, xi, u_tab, thz_tab, thx_tab)
+    W_c, T_c, W_f_max, f_ratio, k, Z_b = formation_law(U_b, d, rows, c, tab)
     W_c, T_c, W_f_max = contact_rules(d, lag, no_cut, W_c, T_c, W_f_max)
     return W_c, T_c, W_f_max, f_ratio, k, Z_b
 
@@ -142,27 +139,27 @@ def bit_report(W_c, T_c, W_f, T_f, a, d):
 
 
 @njit(cache=True, inline="always")
-def write_law(U_b, d, lag, no_cut, L, eps, sigma, mu, c, u_tab, thz_tab, thx_tab, y):
+def write_law(U_b, d, lag, no_cut, rows, c, tab, y):
     """y[0:4] = (W_c, T_c, W_f_max, f_ratio), y[8:10] = (k*, Z_b): :func:`delay_law` at U_b,
-    d with the bit constants c of :func:`bitrock_steps`."""
-    y[0], y[1], y[2], y[3], y[8], y[9] = delay_law(U_b, d, lag, no_cut, L, eps, sigma, mu,
-                                                   c[0], c[1], c[2], c[3], c[4], c[5], u_tab,
-                                                   thz_tab, thx_tab)
+    d."""
+    y[0], y[1], y[2], y[3], y[8], y[9] = delay_law(U_b, d, lag, no_cut, rows, c, tab)
 
 
 @njit(cache=True)
-def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, upsilon, ring_t, ring_phi, ring_u,
-                  idx, delay_out, L, eps, sigma, mu, c, u_tab, thz_tab, thx_tab, y):
+def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, state, rows, c, tab, y):
     """m steps of the component (module doc, steps 1-2) with the bit kinematics
     inp = (V_b, Omega_b, U_b, Phi_b, W_f, T_f) held; step j starts at U_b + j dt V_b,
     Phi_b + j dt Omega_b (positions extrapolated with the held velocities).
 
-    ``transport``: the cut surface ``upsilon`` (5.44); else the delay history (ring_*,
-    idx, delay_out of :func:`drillcosim.fmus.bitrock.delay.delay_step`, sampled at the step's
-    midpoint, time t_base + (k + j + 1/2) dt).  c = (b, a, n, l_n, zeta_star, xi,
-    2 pi / n).  y = (W_c, T_c, W_f_max, f_ratio, d, W_b, T_b, MSE, k*, Z_b, bounce steps,
-    t_n, lag): the law's outputs, bounce count, t_n and lag after every step; W_b, T_b,
-    MSE with the realized W_f, T_f (:func:`bit_report`) once all m steps are done.
+    state = (upsilon, ring_t, ring_phi, ring_u, idx, delay_out): with ``transport`` the cut
+    surface ``upsilon`` (5.44) advances; else the delay history (ring_*, idx, delay_out of
+    :func:`drillcosim.fmus.bitrock.delay.delay_step`, sampled at the step's midpoint, time
+    t_base + (k + j + 1/2) dt).  rows: the formation's (:meth:`Formation.arrays`, rows
+    ROW_L .. ROW_MU); c: the bit's constants (:func:`~drillcosim.fmus.bitrock.laws.bit_array`,
+    layout BIT_B .. BIT_BLADE_ANGLE); tab: the profile table (rows TAB_U .. TAB_THX).
+    y = (W_c, T_c, W_f_max, f_ratio, d, W_b, T_b, MSE, k*, Z_b, bounce steps, t_n, lag):
+    the law's outputs, bounce count, t_n and lag after every step; W_b, T_b, MSE with the
+    realized W_f, T_f (:func:`bit_report`) once all m steps are done.
 
     Returns (steps done, status): BR_OK; BR_BAD_KINEMATICS (step done + 1 refused: V_b,
     Omega_b not finite or dt <= 0, or the delay's sample not after the last one),
@@ -170,7 +167,8 @@ def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, upsilon, ring_t, rin
     behind the cut front with no_cut off: the caller refuses the step).
     """
     V_b, Omega_b, U_0, Phi_0 = inp[0], inp[1], inp[2], inp[3]
-    a, n, blade_angle = c[1], c[2], c[6]
+    upsilon, ring_t, ring_phi, ring_u, idx, delay_out = state
+    a, n, blade_angle = c[BIT_A], c[BIT_N], c[BIT_BLADE_ANGLE]
     lag = y[12]
     d = y[4]
     for j in range(m):
@@ -196,7 +194,7 @@ def bitrock_steps(m, dt, t_base, k, transport, no_cut, inp, upsilon, ring_t, rin
         d = n * d_n
         y[4] = d
         y[10] += in_bounce(d)
-        write_law(U_b, d, lag, no_cut, L, eps, sigma, mu, c, u_tab, thz_tab, thx_tab, y)
+        write_law(U_b, d, lag, no_cut, rows, c, tab, y)
         if not no_cut and behind_cut_front(lag):
             return j + 1, BR_BACKWARD
     y[5], y[6], y[7] = bit_report(y[0], y[1], inp[4], inp[5], a, d)
@@ -228,7 +226,7 @@ class BitRockStepper:
         self.formation = Formation.from_params(params).arrays()
         self.b = bit.b
         c = self.consts
-        self._c = np.array([bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, 2.0 * math.pi / c.n])
+        self.c = bit_array(bit, profile)   # what the compiled laws take (layout BIT_B ..)
         d_n0 = 2.0 * math.pi * V_0 / (bit.n * Omega_0)
         self.transport = params.doc_model == "transport"
         if self.transport:
@@ -248,13 +246,11 @@ class BitRockStepper:
         self._inputs = np.zeros(6)
         self.y[4] = c.n * d_n0
         self.y[11] = 2.0 * math.pi / (bit.n * Omega_0)
-        f, tab = self.formation, self.table
-        write_law(U_0, self.d, 0.0, self.no_cut, f.L, f.eps, f.sigma, f.mu, self._c, tab.u_tab,
-                  tab.thz_tab, tab.thx_tab, self.y)
+        write_law(U_0, self.d, 0.0, self.no_cut, self.formation, self.c, self.table, self.y)
         self.y[5], self.y[6], self.y[7] = self.report(0.0, 0.0)
         # the array arguments of bitrock_steps after u, bound once
-        self._arrays = (self._upsilon, *self._history, f.L, f.eps, f.sigma, f.mu, self._c,
-                        tab.u_tab, tab.thz_tab, tab.thx_tab, self.y)
+        self._arrays = ((self._upsilon, *self._history), self.formation, self.c, self.table,
+                        self.y)
 
     @property
     def t(self) -> float:

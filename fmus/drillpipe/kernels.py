@@ -171,26 +171,6 @@ def boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t):
 
 
 @numba.njit(cache=True, inline="always")
-def transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c):
-    """Steps 9, 1, 8 of Algorithm 5.1 in place: upwind (5.35) of the four families, then
-    on the new level the top conditions (5.32a/b) with H_0, Omega_0 and the bottom
-    conditions (5.33a/b) with V_L, Omega_L (all four inputs at t^{n+1}); c holds the
-    constants of :data:`CONSTANTS` (indices C_A .. Z_T).  Inlined into its callers
-    (``inline="always"``, as :func:`pipe_step`): each numba call with array arguments
-    reference-counts every array, and the extra call layer cost the chapter-5 loop
-    ~25% of its speed (bench/bench_ch5_pieces.py)."""
-    Z_a = c[Z_A]
-    upwind_family(alpha_a, beta_a, c[C_A], c[DT], c[K_A])
-    upwind_family(alpha_t, beta_t, c[C_T], c[DT], c[K_T])
-    N_a = alpha_a.shape[0] - 1
-    N_t = alpha_t.shape[0] - 1
-    alpha_a[0] = alpha_top_hookload(beta_a[0], H_0, Z_a)
-    alpha_t[0] = velocity_end(beta_t[0], Omega_0)
-    beta_a[N_a] = velocity_end(alpha_a[N_a], V_L)
-    beta_t[N_t] = velocity_end(alpha_t[N_t], Omega_L)
-
-
-@numba.njit(cache=True, inline="always")
 def pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c):
     """Advance the pipe from t^n to t^{n+1}: steps 9, 1, 8, 2 of Algorithm 5.1.
 
@@ -199,20 +179,34 @@ def pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c):
     V_L, Omega_L (all four inputs at t^{n+1}), then W_L, T_L by (5.43a/b); c holds the
     constants of :data:`CONSTANTS`.  Arrays are updated in place; returns (W_L, T_L, T_0,
     V_0) at t^{n+1}.
+
+    Inlined into its callers (``inline="always"``) and calling the upwind sweeps directly:
+    every numba call with array arguments reference-counts each array, and so does every
+    inlined layer of calls; one layer more between the loop and the sweeps (a separate
+    transport-and-ends function) cost the chapter-5 loop ~10% (bench/bench_ch5_pieces.py).
     """
-    transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)
-    return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, c[Z_A], c[Z_T])
+    C_a, C_t, dt, k_a, k_t, Z_a, Z_t = c[C_A], c[C_T], c[DT], c[K_A], c[K_T], c[Z_A], c[Z_T]
+    upwind_family(alpha_a, beta_a, C_a, dt, k_a)
+    upwind_family(alpha_t, beta_t, C_t, dt, k_t)
+    N_a = alpha_a.shape[0] - 1
+    N_t = alpha_t.shape[0] - 1
+    alpha_a[0] = alpha_top_hookload(beta_a[0], H_0, Z_a)
+    alpha_t[0] = velocity_end(beta_t[0], Omega_0)
+    beta_a[N_a] = velocity_end(alpha_a[N_a], V_L)
+    beta_t[N_t] = velocity_end(alpha_t[N_t], Omega_L)
+    return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, Z_a, Z_t)
 
 
 @numba.njit(cache=True)
 def deviated_pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c,
                        dev_a, dev_t):
-    """:func:`pipe_step` of a pipe in a deviated well: transport and ends as there, then
-    the weight and wall-friction source (:func:`deviation.well_source`, a velocity-only
-    splitting step that keeps the end conditions), then W_L, T_L (5.43a/b).  c holds the
-    constants of :data:`CONSTANTS`; dev_a, dev_t the per-node records of
+    """:func:`pipe_step` of a pipe in a deviated well: the vertical step (transport and
+    ends; its outputs are those of the level before the source), then the weight and
+    wall-friction source (:func:`deviation.well_source`, a velocity-only splitting step
+    that keeps the end conditions), then W_L, T_L (5.43a/b).  c holds the constants of
+    :data:`CONSTANTS`; dev_a, dev_t the per-node records of
     :func:`deviation.deviation_records`."""
-    transport_and_ends(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)
+    pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)
     well_source(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t)
     return boundary_outputs(alpha_a, beta_a, alpha_t, beta_t, c[Z_A], c[Z_T])
 

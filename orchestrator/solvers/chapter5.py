@@ -39,6 +39,7 @@ from numba import njit
 from drillcosim.fmus.bha_ast.moreau import N_OUTPUTS, bha_outputs, interface_omega, wearflat_step
 from drillcosim.fmus.bha_ast.slave import BHAComponent
 from drillcosim.fmus.bha_ast.stepper import BHAStepper
+from drillcosim.fmus.bitrock.laws import BIT_N
 from drillcosim.fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
 from drillcosim.fmus.bitrock.transport import MAX_SUBSTEPS, transport_step
 from drillcosim.fmus.common.substeps import whole_steps
@@ -145,20 +146,31 @@ def _record(out, row, c, q, u, lam, n_iter, y, law, pipe):
 
 
 @njit(cache=True)
-def _run(n_steps, every, k0, dt, H_0, Omega_0,
-         alpha_a, beta_a, alpha_t, beta_t, pc, dev_a, dev_t, last,
-         upsilon, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab,
-         c, K, S, f, out, td_s, td_u, td_c, td_y, td_out):
+def _run(n_steps, every, k0, rig, pipe, law, bha, out, td):
     """The loop of the module doc over steps k0 .. k0 + n_steps - 1 (a chunk of the run; row
-    0 is recorded when k0 = 0); ``last`` holds the pipe's (W_L, T_L, T_0, V_0) between
-    chunks; pc, dev_a, dev_t are the pipe's constants and deviated-well records as
-    kernels.pipe_update takes them (empty dev_a: the vertical pipe's pipe_step).  The BHA's
-    constants c, matrices K and state S are those of
-    :func:`drillcosim.fmus.bha_ast.moreau.bha_step`, f its input vector.  The top drive's
-    state, inputs (T_0, Omega_set), constants and outputs are the arrays of
-    kernels.topdrive_steps, recorded in td_out; empty td_c: no top drive, Omega_0 the
-    prescribed speed.  Returns (status, steps done in the run, bounce steps,
-    backward steps)."""
+    0 is recorded when k0 = 0), on the packs that :func:`_packs` builds once per run:
+
+    - rig = (dt, H_0, Omega_0): the step and the rig's inputs;
+    - pipe = (alpha_a, beta_a, alpha_t, beta_t, pc, dev_a, dev_t, last): the invariants,
+      the constants and deviated-well records as kernels.pipe_update takes them (empty
+      dev_a: the vertical pipe's pipe_step) and ``last``, the pipe's (W_L, T_L, T_0, V_0)
+      between chunks;
+    - law = (upsilon, rows, c, tab): the cut surface and the interface law's formation
+      rows, bit constants and profile table (:func:`~drillcosim.fmus.bitrock.stepper.interface_law`);
+    - bha = (c, K, S, f): the constants, matrices and state of
+      :func:`drillcosim.fmus.bha_ast.moreau.bha_step` and its input vector f;
+    - td = (s, u, c, y, out): the top drive's state, inputs (T_0, Omega_set), constants and
+      outputs as kernels.topdrive_steps takes them, and their record; empty c: no top
+      drive, Omega_0 the prescribed speed.
+
+    The packs are unpacked once per call, outside the loop.  Returns (status, steps done
+    in the run, bounce steps, backward steps)."""
+    dt, H_0, Omega_0 = rig
+    alpha_a, beta_a, alpha_t, beta_t, pc, dev_a, dev_t, last = pipe
+    upsilon, rows, c_bit, tab = law
+    c, K, S, f = bha
+    td_s, td_u, td_c, td_y, td_out = td
+    n = c_bit[BIT_N]
     topdrive = td_c.shape[0] > 0
     Minv, G = K[0], K[2]     # no stabilizer in chapter 5: Wc and the work arrays unused
     q, u, lam = S[0], S[1], S[2]
@@ -168,9 +180,7 @@ def _run(n_steps, every, k0, dt, H_0, Omega_0,
     W_L, T_L, T_0, V_0 = last[0], last[1], last[2], last[3]
     if k0 == 0:
         d = n * upsilon[n_theta]
-        W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(
-            q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
-            thx_tab)
+        W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(q[i_b], d, rows, c_bit, tab)
         _record(out, 0, c, q, u, lam, 0, y, (d, W_c, T_c, W_f_max, f_ratio, layer),
                 (W_L, T_L, T_0, V_0))
         if topdrive:
@@ -193,9 +203,7 @@ def _run(n_steps, every, k0, dt, H_0, Omega_0,
             return (5 if sub == -2 else 3), k, bounce, backward
         d = n * upsilon[n_theta]
         bounce += in_bounce(d)
-        W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(
-            q[i_b], d, L_if, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab,
-            thx_tab)
+        W_c, T_c, W_f_max, f_ratio, layer, _ = interface_law(q[i_b], d, rows, c_bit, tab)
         f[0], f[1], f[2], f[3], f[4], f[5] = W_L, T_L, W_c, T_c, W_f_max, f_ratio
         n_iter, ok = wearflat_step(dt, c, Minv, G, f, q, u, lam)   # no stabilizer in ch. 5
         if not ok:
@@ -223,6 +231,20 @@ def _topdrive_arrays(model: DistributedModel, rows: int):
     return td.s, np.array([np.nan, model.Omega_set]), td.c, td.y, np.full((rows, 3), np.nan)
 
 
+def _packs(model: DistributedModel, rows: int):
+    """The packs rig, pipe, law, bha and td of :func:`_run` (its docstring), built once per
+    run on the steppers' arrays (which advance in place), with ``rows`` recorded rows."""
+    pipe, br, bha = model.pipe, model.bitrock, model.bha
+    dt = model.dt
+    last = np.array([pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0])
+    return ((dt, model.H_0, model.system.rig.Omega_0),
+            (pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, pipe.constants(dt),
+             pipe.dev_a, pipe.dev_t, last),
+            (br.cut.upsilon, br.formation, br.c, br.table),
+            (bha.c, bha.K, bha.bind(dt), np.zeros(6)),
+            _topdrive_arrays(model, rows))
+
+
 def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None) -> RunResult:
     """Run the monolithic loop from the model's state to t_end, recording every dt_out.
 
@@ -232,28 +254,21 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     the cause, and the rows recorded up to the failure.  SIGINT / SIGTERM end the run after
     the current chunk of CHUNK_STEPS steps with status "interrupted" and the rows so far.
     """
-    pipe, br, bha, sysp = model.pipe, model.bitrock, model.bha, model.system
+    pipe, bha, sysp = model.pipe, model.bha, model.system
     dt = model.dt
     n_steps = whole_steps("t_end", t_end, dt)
     every = 1 if dt_out is None else whole_steps("dt_out", dt_out, dt)
     out = np.full((n_steps // every + 1, _NCOL), np.nan)
     g, bp = pipe.grid, bha.params
-    pc = pipe.constants(dt)
-    c, f, tab = br.consts, br.formation, br.table
-    S = bha.bind(dt)
-    last = np.array([pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0])
-    td_s, td_u, td_c, td_y, td_out = _topdrive_arrays(model, out.shape[0])
+    rig, pipe_pack, law, bha_pack, td = _packs(model, out.shape[0])
+    td_out = td[4]
     status, done, bounce, backward, stop = 0, 0, 0, 0, []
     t0 = _time.perf_counter()
     with interruptible(stop):
         while done < n_steps and status == 0 and not stop:
             status, done, chunk_bounce, chunk_backward = _run(
-                min(CHUNK_STEPS, n_steps - done), every, done, dt, model.H_0,
-                sysp.rig.Omega_0, pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, pc,
-                pipe.dev_a, pipe.dev_t, last,
-                br.cut.upsilon, f.L, f.eps, f.sigma, f.mu, br.b, c.a, c.n, c.l_n, c.zeta_star,
-                c.xi, tab.u_tab, tab.thz_tab, tab.thx_tab,
-                bha.c, bha.K, S, np.zeros(6), out, td_s, td_u, td_c, td_y, td_out)
+                min(CHUNK_STEPS, n_steps - done), every, done, rig, pipe_pack, law, bha_pack,
+                out, td)
             bounce += chunk_bounce
             backward += chunk_backward
     wall = _time.perf_counter() - t0

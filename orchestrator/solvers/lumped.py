@@ -54,8 +54,8 @@ from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
 from drillcosim.fmus.bha_ast.moreau import bha_constants, bha_matrices, bha_step
 from drillcosim.fmus.bha_ast.spatial import disc_radii
 from drillcosim.fmus.bitrock.delay import delay_init, delay_step
-from drillcosim.fmus.bitrock.formation import Formation
-from drillcosim.fmus.bitrock.laws import bit_constants
+from drillcosim.fmus.bitrock.formation import ROW_L, Formation
+from drillcosim.fmus.bitrock.laws import BIT_N, bit_array, bit_constants
 from drillcosim.fmus.bitrock.profile import profile_for
 from drillcosim.fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law, in_bounce
 from drillcosim.fmus.common.substeps import whole_steps
@@ -116,9 +116,9 @@ BhaRecord = namedtuple("BhaRecord", "ast alpha R c")
 """The lumped BHA: model, spline ratio, stabilizer radius and the constants c of its Moreau
 step (drillcosim.fmus.bha_ast.moreau.bha_step), whose matrices K = (Minv, Wc, G) travel
 beside it."""
-LawRecord = namedtuple("LawRecord", "no_cut L eps sigma mu b a n l_n zeta_star xi u_tab "
-                                    "thz_tab thx_tab")
-"""delay_law's arguments from ``no_cut`` on: the formation, bit and profile."""
+LawRecord = namedtuple("LawRecord", "no_cut rows c tab")
+"""delay_law's arguments from ``no_cut`` on: the formation's rows, the bit's constants
+(laws.bit_array) and the profile table."""
 DelayRecord = namedtuple("DelayRecord", "blade ring_t ring_phi ring_u idx dout")
 """delay_step's blade angle 2 pi / n, ring buffer and pointers, and its output (in place)."""
 LoopState = namedtuple("LoopState", "q u lam H gam f carry")
@@ -245,7 +245,8 @@ def _run(k0, n_steps, dt, stride, pipe, bha, mats, law, delay, td, st, out):
     q, u, lam, H, gam, f, carry = st
     c = bha.c
     Minv, Wc, G = mats
-    no_cut, L, eps, sigma, mu, b, a, n, l_n, zeta_star, xi, u_tab, thz_tab, thx_tab = law
+    no_cut, rows, c_bit, tab = law
+    n = c_bit[BIT_N]
     blade, ring_t, ring_phi, ring_u, idx, dout = delay
     td_s, td_u, td_c, td_y = td
     rec, acc, stop = out
@@ -262,8 +263,7 @@ def _run(k0, n_steps, dt, stride, pipe, bha, mats, law, delay, td, st, out):
             carry[0] = theta
             return status, s
         d_n = dout[1]
-        law_out = delay_law(U_b_M, n * d_n, dout[2], no_cut, L, eps, sigma, mu, b, a, n, l_n,
-                            zeta_star, xi, u_tab, thz_tab, thx_tab)
+        law_out = delay_law(U_b_M, n * d_n, dout[2], no_cut, rows, c_bit, tab)
         Omega_L = ast_omega_L(bha.alpha, u[0], u[1], u[2]) if bha.ast else u[1]
         if td_c.shape[0] > 0:
             td_u[0] = pipe.C_p * theta
@@ -486,15 +486,13 @@ def _records(s: SystemParams, dt: float, no_cut: bool):
     """The constant records of a run for step dt: PipeRecord, BhaRecord, the BHA's matrices
 (Minv, Wc, G) and LawRecord."""
     bit, bha, R = s.bitrock.bit, s.bha, s.stabilizer.R
-    c = bit_constants(bit)
     form = Formation.from_params(s.bitrock).arrays()
     rho_1, rho_2 = disc_radii(bha.model, s.stabilizer, bha.g)
     W_up, W_bs = weights(s)
     pipe = PipeRecord(s.pipe.C_p, s.pipe.D, W_up, s.rig.H_0, s.rig.Omega_0)
     contacts = BhaRecord(bha.model == "AST", bha.alpha, R,
                          bha_constants(bha, 0.0, W_bs, (rho_1, rho_2)))
-    law = LawRecord(no_cut, form.L, form.eps, form.sigma, form.mu, bit.b, c.a, c.n, c.l_n,
-                    c.zeta_star, c.xi, *profile_for(bit).table())
+    law = LawRecord(no_cut, form, bit_array(bit), profile_for(bit).table())
     return pipe, contacts, bha_matrices(bha, R, dt), law
 
 
@@ -564,7 +562,7 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     # channel-major, so that each recorded channel is a contiguous row of rec (returned as
     # views); the kernel writes every column up to the last step it completes
     out = LoopOutput(np.empty((N_CHANNELS + td.y.shape[0], n_steps // stride + 1)),
-                     np.zeros((law.eps.shape[0], len(LAYER_SUMS))), np.zeros(7))
+                     np.zeros((law.rows.shape[1] - 1, len(LAYER_SUMS))), np.zeros(7))
     _initial_row(out.rec, s, nom, st, td)
     status, done, signals = OK, 0, []
     with interruptible(signals):
@@ -579,5 +577,5 @@ def simulate(s: SystemParams, t_end: float, dt: float = DT, record_every: int = 
     groups = table_2_1(s) if len(s.bitrock.layers) == 1 else table_b_1(s)
     return LumpedResult(s, dt, record, int(status),
                         _message(status, n_steps, dt, done, signals, record, out.stop), nom,
-                        out.acc, law.L.copy(), U_b_start, groups["L_star"], groups["t_star"],
+                        out.acc, law.rows[ROW_L].copy(), U_b_start, groups["L_star"], groups["t_star"],
                         groups, backward)

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from drillcosim.fmus.bitrock.formation import Formation, formation_law, layer_state, locate
-from drillcosim.fmus.bitrock.laws import bit_constants, two_layer_law
+from drillcosim.fmus.bitrock.laws import bit_array, bit_constants, two_layer_law
 from drillcosim.fmus.bitrock.params import BitParams, BitRockParams, RockLayer
-from drillcosim.fmus.bitrock.profile import ParabolicProfile
+from drillcosim.fmus.bitrock.profile import TAB_U, ParabolicProfile
 from drillcosim.fmus.common.validation import ParameterError
 
 BIT = BitParams()  # b = 0.222 m, a = 0.108 m
@@ -18,10 +18,11 @@ FORM = Formation.alternating(SOFT, HARD, H, 4, BIT.b)  # L = 0, 0.5, 1.0, 1.5, i
 ARR = FORM.arrays()
 TABLE = ParabolicProfile(BIT.a_z).table()
 C = bit_constants(BIT)
+CB = bit_array(BIT)
 
 
 def law_at(U_b, d=1e-3):
-    return formation_law(U_b, d, *ARR, BIT.b, *C, *TABLE)
+    return formation_law(U_b, d, ARR, CB, TABLE)
 
 
 def test_interfaces_are_cumulative_thicknesses():
@@ -40,7 +41,7 @@ def test_interfaces_are_cumulative_thicknesses():
     (7.0, 4, BIT.b),           # the last layer extends downward
 ])
 def test_layer_index_and_engagement(U_b, k, Z_b):
-    got_k, got_Z = locate(U_b, ARR.L, BIT.b)
+    got_k, got_Z = locate(U_b, ARR, BIT.b)
     assert got_k == k
     assert got_Z == pytest.approx(Z_b, abs=1e-15)  # U_b - L_1 rounds at 1e-16 m
 
@@ -69,8 +70,8 @@ def test_formation_law_equals_two_layer_law(q):
     # U_b = L_1 + a f(q_i) at a table node: interpolation is exact there, up to the
     # rounding of (U_b - L_1)/a (~1e-15) against a cell width >= 1e-4 in u: the weight is
     # off by ~1e-11 of a cell across which the fractions change by ~5e-4
-    i = round(q * (TABLE.u_tab.size - 1))
-    u = TABLE.u_tab[i]
+    i = round(q * (TABLE[TAB_U].size - 1))
+    u = TABLE[TAB_U, i]
     got = law_at(H + BIT.a * u, 2e-3)
     want = two_layer_law(2e-3, u, BIT, SOFT, HARD)
     np.testing.assert_allclose(got[:4], [float(x) for x in want], rtol=1e-13)
@@ -79,10 +80,10 @@ def test_formation_law_equals_two_layer_law(q):
 
 def test_kernels_equal_python_twins():
     for U_b in (-0.3, 0.2, 0.55, 0.7, 1.01, 3.0):
-        assert locate(U_b, ARR.L, BIT.b) == locate.py_func(U_b, ARR.L, BIT.b)
-        args = (U_b, *ARR, BIT.b, BIT.a, *TABLE)
+        assert locate(U_b, ARR, BIT.b) == locate.py_func(U_b, ARR, BIT.b)
+        args = (U_b, ARR, BIT.b, BIT.a, TABLE)
         assert layer_state(*args) == layer_state.py_func(*args)
-        args = (U_b, 1e-3, *ARR, BIT.b, *C, *TABLE)
+        args = (U_b, 1e-3, ARR, CB, TABLE)
         assert formation_law(*args) == formation_law.py_func(*args)
 
 

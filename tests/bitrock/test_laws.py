@@ -23,7 +23,7 @@ def props(layer):
 def test_equal_layers_give_the_homogeneous_law_for_all_q():
     rng = np.random.default_rng(1)
     q, thz, thx = rng.uniform(0, 1, (3, 200))  # any fractions: equal layers must not care
-    two = transition_law(D, q, thz, thx, *C, *props(HARD), *props(HARD))
+    two = transition_law(D, q, thz, thx, C, props(HARD), props(HARD))
     one = homogeneous_law(D, *C, *props(HARD))
     for got, want in zip(two, one):
         # x (1 - t) + x t and (mu sigma)/sigma differ from x, mu by a few roundings
@@ -32,7 +32,7 @@ def test_equal_layers_give_the_homogeneous_law_for_all_q():
 
 @pytest.mark.parametrize("q, layer", [(0.0, SOFT), (1.0, HARD)], ids=["q=0 upper", "q=1 lower"])
 def test_ends_of_the_transition_are_homogeneous(q, layer):
-    two = transition_law(D, q, q, q, *C, *props(SOFT), *props(HARD))
+    two = transition_law(D, q, q, q, C, props(SOFT), props(HARD))
     one = homogeneous_law(D, *C, *props(layer))
     # beta = (mu sigma) / sigma: mu to two roundings
     np.testing.assert_allclose(two, one, rtol=4.5e-16)
@@ -61,8 +61,8 @@ def test_transition_law_equals_force_density_integrals(profile, q):
     bit = BitParams(b=BIT.a * profile.u_max)
     c = bit_constants(bit, profile)
     W_c, T_c, W_f_max, beta = transition_law(
-        D, q, float(profile.theta_zeta_l(q)), float(profile.theta_xi_l(q)), *c,
-        *props(SOFT), *props(HARD))
+        D, q, float(profile.theta_zeta_l(q)), float(profile.theta_xi_l(q)), c,
+        props(SOFT), props(HARD))
     w_c, t_c, w_f, t_f = _density_integrals(q, profile, bit, SOFT, HARD)
     # quad at epsrel 1e-13 on two smooth pieces; quad_vec fractions at 1e-12
     for got, want in ((W_c, w_c), (T_c, t_c), (W_f_max, w_f), (beta, t_f / w_f)):
@@ -70,14 +70,14 @@ def test_transition_law_equals_force_density_integrals(profile, q):
 
 
 def test_kernels_equal_python_twins():
-    args_t = (D, 0.4, 0.55, 0.2, *C, *props(SOFT), *props(HARD))
+    args_t = (D, 0.4, 0.55, 0.2, C, props(SOFT), props(HARD))
     assert transition_law(*args_t) == transition_law.py_func(*args_t)
     args_h = (D, *C, *props(SOFT))
     assert homogeneous_law(*args_h) == homogeneous_law.py_func(*args_h)
     d = np.linspace(-1e-3, 5e-3, 7)
     q = np.linspace(0, 1, 7)
-    for got, want in zip(transition_law(d, q, q, q ** 2, *C, *props(SOFT), *props(HARD)),
-                         transition_law.py_func(d, q, q, q ** 2, *C, *props(SOFT), *props(HARD))):
+    for got, want in zip(transition_law(d, q, q, q ** 2, C, props(SOFT), props(HARD)),
+                         transition_law.py_func(d, q, q, q ** 2, C, props(SOFT), props(HARD))):
         np.testing.assert_array_equal(got, want)
 
 

@@ -115,7 +115,7 @@ def test_profile_for_bit_params():
 
 def _table_errors(profile, n, u):
     t = profile.table(n)
-    got = np.array([engaged_fractions(x, *t) for x in u])
+    got = np.array([engaged_fractions(x, t) for x in u])
     q = profile.q_of_u(u)
     return (np.abs(got[:, 0] - q), np.abs(got[:, 1] - profile.theta_zeta_l(q)),
             np.abs(got[:, 2] - profile.theta_xi_l(q)))
@@ -145,16 +145,16 @@ def test_table_interpolation_is_second_order_away_from_apex(profile):
 def test_table_is_exact_at_nodes_and_ends():
     p = LinearProfile(A_Z)  # theta's linear/quadratic in q: nodes exact, ends clamp
     t = p.table(11)
-    assert engaged_fractions(p.f(0.3), *t) == pytest.approx((0.3, 0.3, 0.09), rel=1e-14)
-    assert engaged_fractions(A_Z, *t) == (1.0, 1.0, 1.0)
-    assert engaged_fractions(0.0, *t) == (0.0, 0.0, 0.0)
-    assert engaged_fractions(0.0, *FlatProfile().table(5)) == (1.0, 1.0, 1.0)
+    assert engaged_fractions(p.f(0.3), t) == pytest.approx((0.3, 0.3, 0.09), rel=1e-14)
+    assert engaged_fractions(A_Z, t) == (1.0, 1.0, 1.0)
+    assert engaged_fractions(0.0, t) == (0.0, 0.0, 0.0)
+    assert engaged_fractions(0.0, FlatProfile().table(5)) == (1.0, 1.0, 1.0)
 
 
 def test_engaged_fractions_parity_with_python():
     t = ParabolicProfile(A_Z).table()
     for u in np.linspace(-0.1, A_Z + 0.1, 37):
-        assert engaged_fractions(u, *t) == engaged_fractions.py_func(u, *t)
+        assert engaged_fractions(u, t) == engaged_fractions.py_func(u, t)
 
 
 # --- bad input ---------------------------------------------------------------

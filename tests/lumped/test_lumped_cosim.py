@@ -111,13 +111,11 @@ def test_pipe_twist_steps_are_exact_at_the_midpoints():
 
 
 def test_delay_law_cuts_nothing_behind_the_cut_front_with_no_cut():
-    from drillcosim.fmus.bitrock.laws import bit_constants
+    from drillcosim.fmus.bitrock.laws import bit_array
     from drillcosim.fmus.bitrock.formation import Formation
     from drillcosim.fmus.bitrock.profile import profile_for
     br = chapter4("AST").bitrock
-    c, f = bit_constants(br.bit), Formation.from_params(br).arrays()
-    tab = profile_for(br.bit).table()
-    args = (f.L, f.eps, f.sigma, f.mu, br.bit.b, c.a, c.n, c.l_n, c.zeta_star, c.xi, *tab)
+    args = (Formation.from_params(br).arrays(), bit_array(br.bit), profile_for(br.bit).table())
     lag = 2.0 * LAG_TOL
     cut = delay_law(0.01, 1e-3, lag, False, *args)
     free = delay_law(0.01, 1e-3, lag, True, *args)
