@@ -10,7 +10,8 @@ rounds with the order swapped each round, so that the machine's drift falls on b
 alike.  Each case prints the median ratio of simulated to wall time of either tree and
 the median of the per-round speed ratios (this tree / the other: above 1 this tree is
 faster).  A bench script offers its cases as ``comparison_cases() -> {label: run}``,
-``run(warm_up: bool) -> (simulated seconds, wall seconds, status)``.
+``run(warm_up: bool) -> (simulated seconds, wall seconds, status)``; a script whose runs
+return another amount and time names the rate in ``RATE_LABEL`` (default "simulated/wall").
 """
 from __future__ import annotations
 
@@ -37,11 +38,15 @@ def import_tree(root: Path) -> None:
     modules["drillcosim"].fmus = modules["drillcosim.fmus"]
 
 
-def _cases(script: Path) -> dict:
+def _module(script: Path):
     spec = importlib.util.spec_from_file_location(script.stem, script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.comparison_cases()
+    return module
+
+
+def _cases(script: Path) -> dict:
+    return _module(script).comparison_cases()
 
 
 def _serve(root: Path, script: Path) -> None:
@@ -65,7 +70,9 @@ def compare(script: str, other: Path) -> None:
     for tree, p in procs.items():
         assert p.stdout.readline().strip() == "ready", tree
     import_tree(HERE)
-    labels = list(_cases(script))
+    module = _module(script)
+    labels = list(module.comparison_cases())
+    rate = getattr(module, "RATE_LABEL", "simulated/wall")
     ratios = {(tree, label): [] for tree in procs for label in labels}
     for rep in range(REPS):
         order = (HERE, other) if rep % 2 == 0 else (other, HERE)
@@ -83,7 +90,7 @@ def compare(script: str, other: Path) -> None:
     for label in labels:
         new, old = ratios[(HERE, label)], ratios[(other, label)]
         per_round = [n / o for n, o in zip(new, old)]
-        print(f"{label}: simulated/wall this {statistics.median(new):7.0f}, other "
+        print(f"{label}: {rate} this {statistics.median(new):7.0f}, other "
               f"{statistics.median(old):7.0f}; speed this/other median "
               f"{statistics.median(per_round):.3f} (range {min(per_round):.3f}-"
               f"{max(per_round):.3f})")
