@@ -215,8 +215,14 @@ def deviated_pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omeg
 def pipe_update(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c, dev_a, dev_t):
     """One step of the pipe with the constants c (:data:`CONSTANTS`): :func:`pipe_step`, or
     :func:`deviated_pipe_step` if dev_a has rows (a deviated well).  What pipe_steps and
-    the monolithic chapter-5 loop step; returns (W_L, T_L, T_0, V_0) at t^{n+1}."""
-    if dev_a.shape[0] > 0:
+    the monolithic chapter-5 loop step; returns (W_L, T_L, T_0, V_0) at t^{n+1}.
+
+    dev_a = dev_t = None is the vertical pipe too, decided when the caller compiles (numba
+    drops the branch on a None argument): a loop that knows its pipe is vertical then
+    carries neither the deviated step nor its arrays, which cost the chapter-5 loop ~5%
+    (bench/bench_ch5_pieces.py measures the pieces; the loop with and without the branch
+    was timed in one process)."""
+    if dev_a is not None and dev_a.shape[0] > 0:
         return deviated_pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
                                   Omega_0, c, dev_a, dev_t)
     return pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c)

@@ -146,15 +146,16 @@ def _record(out, row, c, q, u, lam, n_iter, y, law, pipe):
 
 
 @njit(cache=True)
-def _run(n_steps, every, k0, rig, pipe, law, bha, out, td):
+def _run(n_steps, every, k0, rig, pipe, dev_a, dev_t, law, bha, out, td):
     """The loop of the module doc over steps k0 .. k0 + n_steps - 1 (a chunk of the run; row
     0 is recorded when k0 = 0), on the packs that :func:`_packs` builds once per run:
 
     - rig = (dt, H_0, Omega_0): the step and the rig's inputs;
-    - pipe = (alpha_a, beta_a, alpha_t, beta_t, pc, dev_a, dev_t, last): the invariants,
-      the constants and deviated-well records as kernels.pipe_update takes them (empty
-      dev_a: the vertical pipe's pipe_step) and ``last``, the pipe's (W_L, T_L, T_0, V_0)
-      between chunks;
+    - pipe = (alpha_a, beta_a, alpha_t, beta_t, pc, last): the invariants and constants
+      as kernels.pipe_update takes them and ``last``, the pipe's (W_L, T_L, T_0, V_0)
+      between chunks; dev_a, dev_t its deviated-well records, or None for a vertical pipe
+      (pipe_step; arguments of their own, so that numba drops pipe_update's deviated
+      branch when it compiles the loop: it does so only on a function's own arguments);
     - law = (upsilon, rows, c, tab): the cut surface and the interface law's formation
       rows, bit constants and profile table (:func:`~drillcosim.fmus.bitrock.stepper.interface_law`);
     - bha = (c, K, S, f): the constants, matrices and state of
@@ -166,7 +167,7 @@ def _run(n_steps, every, k0, rig, pipe, law, bha, out, td):
     The packs are unpacked once per call, outside the loop.  Returns (status, steps done
     in the run, bounce steps, backward steps)."""
     dt, H_0, Omega_0 = rig
-    alpha_a, beta_a, alpha_t, beta_t, pc, dev_a, dev_t, last = pipe
+    alpha_a, beta_a, alpha_t, beta_t, pc, last = pipe
     upsilon, rows, c_bit, tab = law
     c, K, S, f = bha
     td_s, td_u, td_c, td_y, td_out = td
@@ -232,14 +233,17 @@ def _topdrive_arrays(model: DistributedModel, rows: int):
 
 
 def _packs(model: DistributedModel, rows: int):
-    """The packs rig, pipe, law, bha and td of :func:`_run` (its docstring), built once per
-    run on the steppers' arrays (which advance in place), with ``rows`` recorded rows."""
+    """The packs rig, pipe, (dev_a, dev_t), law, bha and td of :func:`_run` (its
+    docstring), built once per run on the steppers' arrays (which advance in place), with
+    ``rows`` recorded rows."""
     pipe, br, bha = model.pipe, model.bitrock, model.bha
     dt = model.dt
     last = np.array([pipe.W_L, pipe.T_L, pipe.T_0, pipe.V_0])
+    # a vertical pipe as None: pipe_update then compiles without the deviated step
+    dev = (pipe.dev_a, pipe.dev_t) if pipe.dev_a.shape[0] > 0 else (None, None)
     return ((dt, model.H_0, model.system.rig.Omega_0),
-            (pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, pipe.constants(dt),
-             pipe.dev_a, pipe.dev_t, last),
+            (pipe.alpha_a, pipe.beta_a, pipe.alpha_t, pipe.beta_t, pipe.constants(dt), last),
+            dev,
             (br.cut.upsilon, br.formation, br.c, br.table),
             (bha.c, bha.K, bha.bind(dt), np.zeros(6)),
             _topdrive_arrays(model, rows))
@@ -260,15 +264,15 @@ def simulate(model: DistributedModel, t_end: float, dt_out: float | None = None)
     every = 1 if dt_out is None else whole_steps("dt_out", dt_out, dt)
     out = np.full((n_steps // every + 1, _NCOL), np.nan)
     g, bp = pipe.grid, bha.params
-    rig, pipe_pack, law, bha_pack, td = _packs(model, out.shape[0])
+    rig, pipe_pack, dev, law, bha_pack, td = _packs(model, out.shape[0])
     td_out = td[4]
     status, done, bounce, backward, stop = 0, 0, 0, 0, []
     t0 = _time.perf_counter()
     with interruptible(stop):
         while done < n_steps and status == 0 and not stop:
             status, done, chunk_bounce, chunk_backward = _run(
-                min(CHUNK_STEPS, n_steps - done), every, done, rig, pipe_pack, law, bha_pack,
-                out, td)
+                min(CHUNK_STEPS, n_steps - done), every, done, rig, pipe_pack, *dev, law,
+                bha_pack, out, td)
             bounce += chunk_bounce
             backward += chunk_backward
     wall = _time.perf_counter() - t0
