@@ -11,7 +11,10 @@ start from the same numbers:
 - cut-surface step: transport.transport_step;
 - interface law: stepper.interface_law, in the argument form the tree has (packed rows,
   bit array and table, or the 15 separate arguments);
-- BHA step: moreau.wearflat_step (or the older kernels.bm_step / ast_step).
+- BHA step: moreau.wearflat_step (or the older kernels.bm_step / ast_step);
+- and the whole loop, solvers.chapter5.simulate from the perturbed steady state
+  (initial_model's dV_b) over 20 s, recorded every 10 ms, as bench_chapter5.py --against
+  runs it over 60 s on wall time.
 
 The trees alternate in worker processes (bench/against.py) and the time is the worker's
 CPU time, not wall time (chosen: the machine is shared, and CPU time leaves out the
@@ -31,7 +34,8 @@ from numba import njit
 
 RATE_LABEL = "steps per CPU second"
 STEPS = {"pipe step": 20_000, "cut-surface step": 100_000, "interface law": 200_000,
-         "BHA step BM": 200_000, "BHA step AST": 200_000}
+         "BHA step BM": 200_000, "BHA step AST": 200_000, "loop BM": 20_000,
+         "loop AST": 20_000}
 """Steps per run (chosen: 5-20 ms of CPU time per run at the costs of the loop)."""
 
 
@@ -179,11 +183,24 @@ def _bha(name: str):
     return old_loop, old_args
 
 
+def _loop(name: str):
+    from drillcosim.presets import chapter5
+    from drillcosim.solvers.chapter5 import initial_model, simulate
+
+    def loop(m, model):
+        result = simulate(model, m * model.dt, 0.01)
+        assert result.status == "ok", result.message
+
+    def args():
+        return (initial_model(chapter5(model=name)),)
+    return loop, args
+
+
 def comparison_cases() -> dict:
     """The pieces as bench/against.py runs them: (steps, CPU seconds, status)."""
     pieces = {"pipe step": _pipe_case(), "cut-surface step": _transport_case(),
               "interface law": _law_case(), "BHA step BM": _bha("BM"),
-              "BHA step AST": _bha("AST")}
+              "BHA step AST": _bha("AST"), "loop BM": _loop("BM"), "loop AST": _loop("AST")}
 
     def case(label):
         loop, args = pieces[label]
