@@ -127,6 +127,15 @@ class SubstepBoundError(RuntimeError):
     """A cut-surface step would need more than MAX_SUBSTEPS sub-steps."""
 
 
+@numba.njit(cache=True, inline="always")
+def below_tip(x):
+    """min(0, x): the rock left by a blade that cuts everything above its tip.  Written as
+    a select, which gives min(0.0, x)'s value for every x (0.0 for x = -0.0 and for NaN)
+    at a fraction of the cost of numba's generic min: with two of them the cut-surface
+    step took ~20% longer than with the select (bench/bench_ch5_pieces.py)."""
+    return x if x < 0.0 else 0.0
+
+
 @numba.njit(cache=True)
 def transport_step(upsilon, v_b, omega_b, dt, n):
     """Advance the cut surface by dt with the upwind scheme (5.44), in place.
@@ -163,8 +172,8 @@ def transport_step(upsilon, v_b, omega_b, dt, n):
                 cur = upsilon[p]
                 upsilon[p] = cur + (rise - c * (cur - prev))
                 prev = cur
-            upsilon[0] = ((1.0 - c) * min(0.0, behind + rise)
-                          + c * min(0.0, upsilon[n_theta]))
+            upsilon[0] = ((1.0 - c) * below_tip(behind + rise)
+                          + c * below_tip(upsilon[n_theta]))
         else:
             for p in range(n_theta):
                 upsilon[p] += rise + c * (upsilon[p + 1] - upsilon[p])

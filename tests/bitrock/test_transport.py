@@ -361,3 +361,18 @@ def test_flight_lands_on_the_surface_it_left():
     # the schedule does what its docstring says
     assert turning_in_flight > 2 * n_theta and flight > turning_in_flight and landed
     assert y[-1] > 0.0 and y[0] == 0.0
+
+
+def test_below_tip_is_min_zero_bit_for_bit():
+    """The select of transport.below_tip gives numba's min(0.0, x) for every kind of x:
+    signed zeros, NaN, infinities, subnormals (compared as bit patterns)."""
+    from drillcosim.fmus.bitrock.transport import below_tip
+
+    @numba.njit
+    def numba_min(x):
+        return min(0.0, x)
+
+    xs = [0.0, -0.0, np.nan, np.inf, -np.inf, 5e-324, -5e-324, 1e-300, -1e-300, 1.0, -2.5]
+    got = np.array([below_tip(x) for x in xs])
+    want = np.array([numba_min(x) for x in xs])
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
