@@ -183,7 +183,8 @@ def pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c):
     Inlined into its callers (``inline="always"``) and calling the upwind sweeps directly:
     every numba call with array arguments reference-counts each array, and so does every
     inlined layer of calls; one layer more between the loop and the sweeps (a separate
-    transport-and-ends function) cost the chapter-5 loop ~10% (bench/bench_ch5_pieces.py).
+    transport-and-ends function) cost the chapter-5 loop ~9% (variants of the loop timed
+    back to back in one process; bench/bench_ch5_pieces.py times the pipe step alone).
     """
     C_a, C_t, dt, k_a, k_t, Z_a, Z_t = c[C_A], c[C_T], c[DT], c[K_A], c[K_T], c[Z_A], c[Z_T]
     upwind_family(alpha_a, beta_a, C_a, dt, k_a)
@@ -220,8 +221,7 @@ def pipe_update(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0, Omega_0, c,
     dev_a = dev_t = None is the vertical pipe too, decided when the caller compiles (numba
     drops the branch on a None argument): a loop that knows its pipe is vertical then
     carries neither the deviated step nor its arrays, which cost the chapter-5 loop ~5%
-    (bench/bench_ch5_pieces.py measures the pieces; the loop with and without the branch
-    was timed in one process)."""
+    (the loop with and without the branch timed back to back in one process)."""
     if dev_a is not None and dev_a.shape[0] > 0:
         return deviated_pipe_step(alpha_a, beta_a, alpha_t, beta_t, V_L, Omega_L, H_0,
                                   Omega_0, c, dev_a, dev_t)
