@@ -23,7 +23,7 @@ side).  The pipe's bending stiffness, buckling and the contact's position around
 hole are outside the soft-string model.
 
 Splitting.  Each step transports the invariants as the vertical pipe does
-(:func:`kernels.transport_and_ends`), then applies this source as an impulse that changes
+(:func:`kernels.pipe_step`), then applies this source as an impulse that changes
 the velocity only: the same increment dv on alpha and beta (5.26), so the forces W, T and
 hence N and the end conditions are unchanged (Lie splitting, first order, like the
 scheme).  Where w_b cos I = 0 and mu_s N = 0 the increment is 0 and the step is the
