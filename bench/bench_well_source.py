@@ -13,7 +13,12 @@ compiled loops, as the monolithic solver calls the kernels:
 - interpolation alone: the other family's velocity and the axial force at every node,
   linearly interpolated with the records' indices and weights (what well_source gathers:
   deviation._interpolations where the tree has it, else the same values four indexed
-  loads each).
+  loads each);
+- floor: a compiled loop of square roots and one of divisions, each in place (LLVM packs
+  the square roots into SIMD instructions; it leaves the division scalar), per value, on
+  an array of the pipe's node count:
+  the least the source can cost per node is two square roots (the normal force N and the
+  momentum |p|) and one division (the new velocity), whatever the Newton count.
 Each figure is the best of BATCHES batches (the machine may be shared).
 
     python3 bench/bench_well_source.py                 ns per node of each part
@@ -119,6 +124,22 @@ def _prox_table(pipe, u):
     return np.ascontiguousarray(table), float(c[8])
 
 
+@numba.njit
+def _sqrt_in_place(reps, x):
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            x[i] = np.sqrt(x[i] + 1.0)   # stays in [1, 2]: x -> sqrt(x + 1) has the fixed point 1.618
+    return x[0]
+
+
+@numba.njit
+def _divide_in_place(reps, x):
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            x[i] = 1.0 + 1.0 / x[i]      # the same fixed point
+    return x[0]
+
+
 def comparison_cases() -> dict:
     """{label: run(warm_up) -> (nodes, wall seconds, status)} (bench/against.py)."""
     cases = {}
@@ -155,6 +176,14 @@ def comparison_cases() -> dict:
                      pipe.constants(pipe.grid.dt), pipe.dev_a, pipe.dev_t, gathered)
         return n * (pipe.grid.N_a + pipe.grid.N_t - 1), time.perf_counter() - t0, "ok"
     cases["interpolation"] = interpolation
+    values = np.linspace(1.0, 2.0, pipe.grid.N_a + pipe.grid.N_t - 1)
+    for name, kernel in (("floor: sqrt", _sqrt_in_place), ("floor: divide", _divide_in_place)):
+        def floor(warm_up, kernel=kernel):
+            n = 1 if warm_up else STEPS
+            t0 = time.perf_counter()
+            kernel(n, values)
+            return n * values.shape[0], time.perf_counter() - t0, "ok"
+        cases[name] = floor
     return cases
 
 
@@ -173,6 +202,11 @@ def main() -> None:
         print(f"  {label:15s} {ns:8.2f}")
     print(f"  source per node (deviated - vertical step) "
           f"{best['deviated step'] - best['vertical step']:8.2f}")
+    floor = 2 * best["floor: sqrt"] + best["floor: divide"]
+    print(f"  floor of any per-node source (2 sqrt + 1 divide) {floor:8.2f}: the "
+          f"deviated step at least {best['vertical step'] + floor:.2f}, at most "
+          f"{best['vertical step'] / (best['vertical step'] + floor):.2f} of the vertical "
+          f"step's speed")
 
 
 if __name__ == "__main__":
