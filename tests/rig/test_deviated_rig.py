@@ -14,7 +14,6 @@ from drillcosim.cosim.system import parse_system
 from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.fmus.drillpipe import survey as S
 from drillcosim.presets import chapter5
-from drillcosim.solvers.chapter5 import COLUMNS, TOPDRIVE_COLUMNS, initial_model, simulate
 from drillcosim.solvers.steady_state import steady_state
 from drillcosim.systems.chapter5 import pipe_start, rig_defaults, system_description
 
@@ -32,16 +31,9 @@ def _s_well(model):
 
 @pytest.mark.parametrize("model", ["BM", "AST"])
 @pytest.mark.parametrize("controller", ["stiff", "softtorque"])
-def test_surveyed_monolithic_topdrive_equals_cosimulation(rig_fmus, controller, model):
+def test_surveyed_monolithic_topdrive_equals_cosimulation(topdrive_parity, controller, model):
     s = _s_well(model)
-    topdrive = {"controller": controller}
-    data = system_description(s, rig_fmus, T_END, outputs=COLUMNS, topdrive=topdrive)
-    ours = cosimulate(parse_system(data))
-    ref = simulate(initial_model(s, topdrive=topdrive), T_END)
-    assert ours.ok and ref.ok, ours.message
-    np.testing.assert_array_equal(ours.time, ref.time)
-    for name in COLUMNS + TOPDRIVE_COLUMNS:
-        np.testing.assert_array_equal(ours.values[name], ref.values[name], err_msg=name)
+    ref = topdrive_parity(s, {"controller": controller}, T_END)
     # the top drive starts at the surveyed string's steady surface torque (wall friction
     # included), T_m = ki I_0 = T0_init, not at the vertical string's T_00
     ss = steady_state(s.pipe, s.bha, s.bitrock, s.rig)

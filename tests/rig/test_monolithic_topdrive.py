@@ -4,12 +4,9 @@ kernels in the same order, so they agree bit for bit."""
 import numpy as np
 import pytest
 
-from drillcosim.cosim.master import simulate as cosimulate
-from drillcosim.cosim.system import parse_system
 from drillcosim.fmus.common.validation import ParameterError
 from drillcosim.presets import chapter5
-from drillcosim.solvers.chapter5 import COLUMNS, TOPDRIVE_COLUMNS, initial_model, simulate
-from drillcosim.systems.chapter5 import system_description
+from drillcosim.solvers.chapter5 import TOPDRIVE_COLUMNS, initial_model, simulate
 
 # chosen: one period 2 pi / omega_s = 2.06 s of the string's stick-slip mode, so the
 # controller's response to the start's perturbation enters the comparison
@@ -18,16 +15,9 @@ T_END = 2.1
 
 @pytest.mark.parametrize("model", ["BM", "AST"])
 @pytest.mark.parametrize("controller", ["stiff", "softtorque", "ztorque"])
-def test_monolithic_topdrive_equals_cosimulation(rig_fmus, controller, model):
+def test_monolithic_topdrive_equals_cosimulation(topdrive_parity, controller, model):
     s = chapter5(model=model)
-    topdrive = {"controller": controller}
-    data = system_description(s, rig_fmus, T_END, outputs=COLUMNS, topdrive=topdrive)
-    ours = cosimulate(parse_system(data))
-    ref = simulate(initial_model(s, topdrive=topdrive), T_END)
-    assert ours.ok and ref.ok, ours.message
-    np.testing.assert_array_equal(ours.time, ref.time)
-    for name in COLUMNS + TOPDRIVE_COLUMNS:
-        np.testing.assert_array_equal(ours.values[name], ref.values[name], err_msg=name)
+    ref = topdrive_parity(s, {"controller": controller}, T_END)
     # the top drive answers the string: its speed leaves the set-point
     assert np.ptp(ref.values["topdrive.Omega_0"]) > 0.0
 
