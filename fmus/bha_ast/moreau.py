@@ -194,9 +194,10 @@ def wearflat_step(dt, c, Minv, G, f, q, u, lam):
 def disc_step(dt, c, Minv, Wc, G, f, q, u, lam, gam, H):
     """One Moreau midpoint step with the stabilizer friction on: the free velocity of
     H(q^M, u^B) (as :func:`bm_step` / :func:`ast_step`), then every contact solved together
-    (:func:`contact_update`).  Inlined into the caller with the contact solve: as separate
-    numba functions called per step they made the chapter-2 step with the discs 1.2 times
-    slower (bench/bench_lumped_pieces.py).  Returns (sweeps, prox iterations, converged)."""
+    (:func:`contact_update`).  Inlined into the caller: as a separate numba function called
+    per step it made the chapter-2 step with the discs 1.2 times slower
+    (bench/bench_lumped_pieces.py); the contact solve it calls is not inlined (see
+    :mod:`drillcosim.fmus.bha_ast.spatial`).  Returns (sweeps, prox iterations, converged)."""
     nq = q.shape[0]
     h = 0.5 * dt
     for i in range(nq):

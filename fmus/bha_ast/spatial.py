@@ -40,8 +40,12 @@ from numba import njit
 
 from .kernels import wearflat_prox, wearflat_regime
 
-# The helpers of the contact solve are inlined into it, and it into the Moreau step
-# (inline="always"): a numba call with array arguments costs ~0.1 us, as much as a sweep.
+# The helpers of the contact solve are inlined into it (inline="always"): a numba call with
+# array arguments costs ~0.1 us, as much as a sweep.  The solve itself is not inlined into
+# the Moreau step: inlined there it tripled the compile time of every loop that calls
+# moreau.bha_step (the BHA FMU's first step in a fresh process: 27.6 s against 10.6 s)
+# and gained nothing measurable (bench/bench_lumped_pieces.py, the disc cases 1.02 of
+# 526a0e8 either way).
 
 # Newton steps of the disc secular equation: monotone convergence from the left, and
 # quadratic once close; 60 is far above the ~10 that 1e-15 relative accuracy takes.
@@ -354,7 +358,7 @@ def _pair_candidate(kind, regime, gam, G, W_f_max, f_ratio, rho, lam):
     return True, la, lt, d_o, d_c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def contact_solve(gam, G, W_f_max, f_ratio, rho_1, rho_2, tol, max_iter, max_sweeps, lam):
     """All set-valued laws of one step together: wear-flat (2.16-2.17) and discs (2.26).
 
