@@ -72,7 +72,7 @@ def _pipe_case():
     def args():
         system, model = _model("AST")
         p, g, pp = model.pipe, model.pipe.grid, system.pipe
-        c = np.array([g.C_a, g.C_t, g.dt, pp.k_a, pp.k_t, pp.Z_a, pp.Z_t, 0.0, 0.0, 0.0])
+        c = np.array([g.C_a, g.C_t, g.dt, pp.k_a, pp.k_t, pp.Z_a, pp.Z_t] + [0.0] * 6)
         empty = np.zeros((0, 0))
         return (p.alpha_a, p.beta_a, p.alpha_t, p.beta_t, model.steady.V_0,
                 model.steady.Omega_0, system.rig.H_0, system.rig.Omega_0, c, empty, empty)

@@ -313,7 +313,8 @@ def _torsion_update(alpha_t, beta_t, rho, dev_t, n):
 def well_source(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t):
     """The weight and wall-friction source of one step in place (module doc).
 
-    c: kernels.CONSTANTS (dt = c[2], mu_s / m_a = c[7], m_t / m_a = c[8], r_po = c[9]).
+    c: kernels.CONSTANTS (dt = c[2], mu_s / m_a = c[7], m_t / m_a = c[8], r_po = c[9],
+    the Newton thresholds :func:`newton_thresholds` of m_t / m_a = c[10:13]).
     Each node's new velocity comes from the disc step (:func:`disc_factors`) of its trial
     velocity and goes on alpha and beta as the same increment, on the nodes whose velocity
     the step leaves free (axial 0..N_a - 1, torsional 1..N_t - 1).  In passes over the
@@ -330,7 +331,7 @@ def well_source(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t):
     _interpolations(alpha_a, beta_a, alpha_t, beta_t, c, dev_a, dev_t)
     _axial_trial(c, dev_a, N_a)
     _torsion_trial(c, dev_t, N_t)
-    g = newton_thresholds(rho)
+    g = (c[10], c[11], c[12])
     for _ in range(_disc_start(dev_a, rho, g, 0, N_a)):
         _newton_pass(dev_a, rho, 0, N_a)
     for _ in range(_disc_start(dev_t, rho, g, 1, N_t)):

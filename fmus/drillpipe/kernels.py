@@ -148,12 +148,14 @@ def upwind_family(alpha, beta, C, dt, k):
 
 # --- the pipe step of Algorithm 5.1 ----------------------------------------------------
 
-CONSTANTS = ("C_a", "C_t", "dt", "k_a", "k_t", "Z_a", "Z_t", "mu_m", "m_ratio", "r_po")
+CONSTANTS = ("C_a", "C_t", "dt", "k_a", "k_t", "Z_a", "Z_t", "mu_m", "m_ratio", "r_po",
+             "g_1", "g_2", "g_3")
 """The pipe's scalar constants, in the order of the array c of :func:`pipe_steps`: the
 grid's Courant numbers and step, damping, impedances, and for the wall friction of a
 deviated well mu_s / (rho A) [m/kg], the mass ratio
-m_t / m_a = J / (A r_po^2) and r_po [m] (:mod:`.deviation`)."""
-C_A, C_T, DT, K_A, K_T, Z_A, Z_T, MU_M, M_RATIO, R_PO = range(10)
+m_t / m_a = J / (A r_po^2), r_po [m] and the disc step's Newton thresholds of that mass
+ratio (:func:`.deviation.newton_thresholds`, computed once)."""
+C_A, C_T, DT, K_A, K_T, Z_A, Z_T, MU_M, M_RATIO, R_PO, G_1, G_2, G_3 = range(13)
 """Indices of :data:`CONSTANTS` in c."""
 
 

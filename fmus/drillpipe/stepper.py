@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from . import kernels
-from .deviation import deviation_records, steady_profile
+from .deviation import deviation_records, newton_thresholds, steady_profile
 from .grid import PipeGrid, pipe_grid
 from .params import DrillPipeParams
 from ..common.state import StateFields
@@ -42,9 +42,10 @@ class PipeStepper:
         self.alpha_t = np.zeros(self.grid.N_t + 1)
         self.beta_t = np.zeros(self.grid.N_t + 1)
         g = self.grid
+        m_ratio = params.J / (params.A * params.r_po ** 2)
         self._constants = np.array([g.C_a, g.C_t, g.dt, params.k_a, params.k_t, params.Z_a,
                                     params.Z_t, params.mu_s / (params.rho * params.A),
-                                    params.J / (params.A * params.r_po ** 2), params.r_po])
+                                    m_ratio, params.r_po, *newton_thresholds(m_ratio)])
         self.dev_a, self.dev_t = deviation_records(params, self.grid)
         self._short = self._constants.copy()   # the constants of a shorter step (constants())
         self._dt = g.dt   # length of the steps counted by n

@@ -18,8 +18,9 @@ def _state():
 
 
 def _consts(C_a=G.C_a, C_t=G.C_t, dt=G.dt, k_a=0.3, k_t=0.2):
-    """The constants c of kernels.CONSTANTS (no wall friction: the vertical pipe)."""
-    return np.array([C_a, C_t, dt, k_a, k_t, P.Z_a, P.Z_t, 0.0, 0.0, 0.0])
+    """The constants c of kernels.CONSTANTS (no wall friction: the vertical pipe, which
+    reads neither the mass ratio nor its Newton thresholds)."""
+    return np.array([C_a, C_t, dt, k_a, k_t, P.Z_a, P.Z_t, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _scalars():
