@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import inspect
 import time
-from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -217,6 +216,7 @@ def comparison_cases() -> dict:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", type=Path, required=True, help="source tree to compare with")
-    from against import compare
-    compare(__file__, parser.parse_args().against)
+    from against import add_options, compare
+    add_options(parser, required=True)
+    args = parser.parse_args()
+    compare(__file__, args.against, args.rounds)

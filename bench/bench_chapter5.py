@@ -145,7 +145,8 @@ def topdrive_block(fmus: Path, pairs: int = PAIRS, t_end: float = 5.0) -> None:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", type=Path, help="source tree to compare with")
+    from against import add_options
+    add_options(parser)
     parser.add_argument("--topdrive", action="store_true",
                         help="only the four FMUs against the three (the last block)")
     args = parser.parse_args()
@@ -155,6 +156,6 @@ if __name__ == "__main__":
             topdrive_block(Path(tmp))
     elif args.against:
         from against import compare
-        compare(__file__, args.against)
+        compare(__file__, args.against, args.rounds)
     else:
         main()

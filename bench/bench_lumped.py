@@ -12,7 +12,6 @@ With --against the cases run interleaved with DIR's (bench/against.py).
 """
 import argparse
 import time
-from pathlib import Path
 
 T_SIM = 100.0
 
@@ -58,11 +57,12 @@ def comparison_cases() -> dict:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", type=Path, help="source tree to compare with")
+    from against import add_options
+    add_options(parser)
     args = parser.parse_args()
     if args.against:
         from against import compare
-        return compare(__file__, args.against)
+        return compare(__file__, args.against, args.rounds)
     from drillcosim.solvers.lumped import DT, simulate
     for label, (system, kw) in cases(topdrive=True).items():
         simulate(system, 1.0, **kw)          # compile / warm up

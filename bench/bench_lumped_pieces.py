@@ -179,7 +179,8 @@ def comparison_cases() -> dict:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", type=Path, required=True, help="source tree to compare with")
+    from against import add_options
+    add_options(parser, required=True)
     parser.add_argument("--only", default="", help="run the cases whose label contains this")
     args = parser.parse_args()
     os.environ[ONLY_ENV] = args.only
@@ -189,7 +190,7 @@ def main():
         path = Path(tmp) / "inputs.npz"
         record_inputs(path)
         os.environ[INPUTS_ENV] = str(path)
-        compare(__file__, args.against)
+        compare(__file__, args.against, args.rounds)
 
 
 if __name__ == "__main__":

@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -211,10 +210,11 @@ def main() -> None:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", type=Path, help="source tree to compare with")
+    from against import add_options
+    add_options(parser)
     args = parser.parse_args()
     if args.against:
         from against import compare
-        compare(__file__, args.against)
+        compare(__file__, args.against, args.rounds)
     else:
         main()
