@@ -102,6 +102,7 @@ BIT_B, BIT_A, BIT_N, BIT_L_N, BIT_ZETA_STAR, BIT_XI, BIT_BLADE_ANGLE = range(7)
 """Layout of the bit's constants array c (:func:`bit_array`) that the compiled interface
 laws take: bit height b, the :class:`BitConstants` (a, n, l_n, zeta*, xi) and the blade
 angle 2 pi / n of the delay model (2.8)."""
+N_BIT = 7
 
 
 def bit_array(bit: BitParams, profile: Profile | None = None) -> np.ndarray:

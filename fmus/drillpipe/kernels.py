@@ -157,6 +157,7 @@ m_t / m_a = J / (A r_po^2), r_po [m] and the disc step's Newton thresholds of th
 ratio (:func:`.deviation.newton_thresholds`, computed once)."""
 C_A, C_T, DT, K_A, K_T, Z_A, Z_T, MU_M, M_RATIO, R_PO, G_1, G_2, G_3 = range(13)
 """Indices of :data:`CONSTANTS` in c."""
+N_CONSTANTS = len(CONSTANTS)
 
 
 @numba.njit(cache=True)

@@ -36,15 +36,17 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from drillcosim.fmus.bha_ast.moreau import N_CONSTANTS as N_BHA_C
 from drillcosim.fmus.bha_ast.moreau import N_OUTPUTS, bha_outputs, interface_omega, wearflat_step
 from drillcosim.fmus.bha_ast.slave import BHAComponent
 from drillcosim.fmus.bha_ast.stepper import BHAStepper
-from drillcosim.fmus.bitrock.laws import BIT_N
+from drillcosim.fmus.bitrock.laws import BIT_N, N_BIT
 from drillcosim.fmus.bitrock.stepper import BitRockStepper, in_bounce, interface_law
 from drillcosim.fmus.bitrock.transport import MAX_SUBSTEPS, transport_step
+from drillcosim.fmus.common.registers import frozen
 from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError
-from drillcosim.fmus.drillpipe.kernels import pipe_update
+from drillcosim.fmus.drillpipe.kernels import N_CONSTANTS as N_PIPE, pipe_update
 from drillcosim.fmus.drillpipe.stepper import PipeStepper
 from drillcosim.fmus.rig.kernels import topdrive_steps
 from drillcosim.fmus.rig.slave import TopDriveComponent
@@ -164,12 +166,16 @@ def _run(n_steps, every, k0, rig, pipe, dev_a, dev_t, law, bha, out, td):
       outputs as kernels.topdrive_steps takes them, and their record; empty c: no top
       drive, Omega_0 the prescribed speed.
 
-    The packs are unpacked once per call, outside the loop.  Returns (status, steps done
-    in the run, bounce steps, backward steps)."""
+    The packs are unpacked once per call, outside the loop, the constant arrays of the
+    pipe, the bit and the BHA into tuples (:mod:`drillcosim.fmus.common.registers`).
+    Returns (status, steps done in the run, bounce steps, backward steps)."""
     dt, H_0, Omega_0 = rig
-    alpha_a, beta_a, alpha_t, beta_t, pc, last = pipe
-    upsilon, rows, c_bit, tab = law
-    c, K, S, f = bha
+    alpha_a, beta_a, alpha_t, beta_t, pipe_c, last = pipe
+    upsilon, rows, bit_c, tab = law
+    bha_c, K, S, f = bha
+    pc = frozen(pipe_c, N_PIPE)
+    c_bit = frozen(bit_c, N_BIT)
+    c = frozen(bha_c, N_BHA_C)
     td_s, td_u, td_c, td_y, td_out = td
     n = c_bit[BIT_N]
     topdrive = td_c.shape[0] > 0

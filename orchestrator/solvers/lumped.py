@@ -51,13 +51,14 @@ from numba import njit
 from scipy.optimize import brentq
 
 from drillcosim.fmus.bha_ast.kernels import ast_omega_L, ast_phi_L
-from drillcosim.fmus.bha_ast.moreau import bha_constants, bha_matrices, bha_step
+from drillcosim.fmus.bha_ast.moreau import N_CONSTANTS, bha_constants, bha_matrices, bha_step
 from drillcosim.fmus.bha_ast.spatial import disc_radii
 from drillcosim.fmus.bitrock.delay import delay_init, delay_step
 from drillcosim.fmus.bitrock.formation import ROW_L, Formation
-from drillcosim.fmus.bitrock.laws import BIT_N, bit_array, bit_constants
+from drillcosim.fmus.bitrock.laws import BIT_N, N_BIT, bit_array, bit_constants
 from drillcosim.fmus.bitrock.profile import profile_for
 from drillcosim.fmus.bitrock.stepper import BACKWARD_MODES, behind_cut_front, delay_law, in_bounce
+from drillcosim.fmus.common.registers import frozen
 from drillcosim.fmus.common.substeps import whole_steps
 from drillcosim.fmus.common.validation import ParameterError, check_choice, check_range
 from drillcosim.fmus.drillpipe.lumped import lumped_pipe_forces, lumped_pipe_twist_step, midpoint_interval
@@ -209,11 +210,14 @@ def _run(k0, n_steps, dt, stride, pipe, bha, mats, law, delay, td, st, out):
     Every ``stride`` steps it writes a row of the record: CHANNELS at the end of the step,
     then the top drive's outputs td_y (empty without one); written out here, not in an
     inlined helper, for the cost of binding its arrays (comment above PipeRecord), which
-    makes this function longer than the others.  Returns (status, steps done in the run)."""
+    makes this function longer than the others.  The BHA's and the bit's constant arrays
+    are read as tuples (:mod:`drillcosim.fmus.common.registers`).  Returns (status, steps
+    done in the run)."""
     q, u, lam, H, gam, f, carry = st
-    c = bha.c
+    c = frozen(bha.c, N_CONSTANTS)
     Minv, Wc, G = mats
-    no_cut, rows, c_bit, tab = law
+    no_cut, rows, bit_c, tab = law
+    c_bit = frozen(bit_c, N_BIT)
     n = c_bit[BIT_N]
     blade, ring_t, ring_phi, ring_u, idx, dout = delay
     td_s, td_u, td_c, td_y = td
