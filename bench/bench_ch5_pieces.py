@@ -12,6 +12,8 @@ start from the same numbers:
 - interface law: stepper.interface_law, in the argument form the tree has (packed rows,
   bit array and table, or the 15 separate arguments);
 - BHA step: moreau.wearflat_step (or the older kernels.bm_step / ast_step);
+- the constant arrays of the pipe, the bit and the BHA passed as the tree's loop reads
+  them (tuples where it freezes them, drillcosim.fmus.common.registers);
 - and the whole loop, solvers.chapter5.simulate from the perturbed steady state
   (initial_model's dV_b) over 20 s, recorded every 10 ms, as bench_chapter5.py --against
   runs it over 60 s on wall time.
@@ -36,6 +38,16 @@ STEPS = {"pipe step": 20_000, "cut-surface step": 100_000, "interface law": 200_
          "BHA step BM": 200_000, "BHA step AST": 200_000, "loop BM": 20_000,
          "loop AST": 20_000}
 """Steps per run (chosen: 5-20 ms of CPU time per run at the costs of the loop)."""
+
+
+def _as_loop_reads(c):
+    """The constant array c as the tree's chapter-5 loop reads it: a tuple in a tree whose
+    loop freezes its constants (drillcosim.fmus.common.registers), else the array."""
+    try:
+        from drillcosim.fmus.common.registers import frozen  # noqa: F401
+    except ImportError:
+        return c
+    return tuple(float(x) for x in c)
 
 
 def _model(name: str):
@@ -74,7 +86,8 @@ def _pipe_case():
         c = np.array([g.C_a, g.C_t, g.dt, pp.k_a, pp.k_t, pp.Z_a, pp.Z_t] + [0.0] * 6)
         empty = np.zeros((0, 0))
         return (p.alpha_a, p.beta_a, p.alpha_t, p.beta_t, model.steady.V_0,
-                model.steady.Omega_0, system.rig.H_0, system.rig.Omega_0, c, empty, empty)
+                model.steady.Omega_0, system.rig.H_0, system.rig.Omega_0, _as_loop_reads(c),
+                empty, empty)
     return loop, args
 
 
@@ -120,7 +133,7 @@ def _law_case():
         _, model = _model("AST")
         br = model.bitrock
         if packed:
-            law = (br.formation, br.c, br.table)
+            law = (br.formation, _as_loop_reads(br.c), br.table)
         else:
             f, c, t = br.formation, br.consts, br.table
             law = (f.L, f.eps, f.sigma, f.mu, br.b, c.a, c.n, c.l_n, c.zeta_star, c.xi,
@@ -152,7 +165,8 @@ def _bha(name: str):
             _, model = _model(name)
             b = model.bha
             S = b.bind(model.dt)
-            return model.dt, (b.c, b.K[0], b.K[2], S[0], S[1], S[2]), np.array(_bha_inputs(model))
+            return (model.dt, (_as_loop_reads(b.c), b.K[0], b.K[2], S[0], S[1], S[2]),
+                    np.array(_bha_inputs(model)))
         return loop, args
     from drillcosim.fmus.bha_ast.kernels import ast_step, bm_step
 
