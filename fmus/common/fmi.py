@@ -29,7 +29,9 @@ inputs, outputs, parameters, the first refusal) and the component's ``state_fiel
 arrays in place.  The calls are accepted in every state but fmi2Fatal's (FMI 2.0 sec.
 4.2.4).  A state restores into an instance of the same FMU and structure; saved after
 exitInitializationMode, only into an instance past it with the same (fixed) parameters;
-saved before, into any (its component is then dropped).  Anything else is refused,
+saved before, into any: before it the component is a function of the parameters alone,
+so it is not saved, and a state restored into initialization mode rebuilds it from the
+restored parameters, as enterInitializationMode does.  Anything else is refused,
 naming what differs.  pythonfmu deserializes without the instance, so bytes that cannot
 be read are refused when the state is set.
 """
@@ -362,6 +364,7 @@ class SteppedSlave(Fmi2Slave):
         self._y = np.array([float(v.start) for v in self.variables if v.causality == "output"])
         self._stepper = None
         self._build_failure: str | None = None   # why the last build failed (see _build)
+        self._past_init = False   # a successful exitInitializationMode: the parameters are fixed
         self._shim, hand_over = _front(self.resources, type(self).__name__)
         self._error: str | None = None   # the first refused call (error state)
         self._t, self._t_low = 0.0, 0.0   # the FMU's time, compensated (Neumaier) sum
@@ -568,7 +571,7 @@ class SteppedSlave(Fmi2Slave):
 
     def _set_structure(self, fields) -> None:
         """The instance's structure (a saved state must share it): its variables and its
-        component's state layout (None before exitInitializationMode)."""
+        component's state layout (None without a stepper)."""
         self._structure = {"variables": _variables_structure(type(self)),
                            "component": None if fields is None else fields.structure}
         self._fingerprint = fingerprint(self._structure)
@@ -579,9 +582,13 @@ class SteppedSlave(Fmi2Slave):
         fmi = {"state": self._state, "t": self._t, "t_low": self._t_low, "error": self._error,
                "inputs_unchecked": self._inputs_unchecked, "params": self._params,
                "u": self._u.copy(), "y": self._y.copy()}
-        component = None if self._stepper is None else self._stepper.state_fields.save()
-        return SavedState(self._ref, type(self).__name__, self._structure, self._fingerprint,
-                          fmi, component)
+        if self._past_init:
+            return SavedState(self._ref, type(self).__name__, self._structure,
+                              self._fingerprint, fmi, self._stepper.state_fields.save())
+        # before exitInitializationMode the stepper is a function of the parameters alone
+        structure = {"variables": self._structure["variables"], "component": None}
+        return SavedState(self._ref, type(self).__name__, structure, fingerprint(structure),
+                          fmi, None)
 
     def _unfit(self, state) -> str | None:
         """Why ``state`` cannot be restored into this instance (module doc), or None."""
@@ -594,7 +601,7 @@ class SteppedSlave(Fmi2Slave):
             if state.component is None:   # saved before exitInitializationMode
                 diff = differences(state.structure.get("variables"),
                                    self._structure["variables"], "variables")
-            elif self._stepper is None:
+            elif not self._past_init:
                 return (f"it was saved after fmi2ExitInitializationMode and this instance is in "
                         f"state {self._state!r}; restore it after fmi2ExitInitializationMode")
             else:
@@ -622,6 +629,7 @@ class SteppedSlave(Fmi2Slave):
         if cause is not None:
             return self._refuse(call, f"{cause}; nothing was restored")
         fmi = state.fmi
+        self._past_init = state.component is not None
         if state.component is None:   # back to before exitInitializationMode
             self._stepper, self._y = None, fmi["y"].copy()
             self._set_structure(None)
@@ -632,6 +640,8 @@ class SteppedSlave(Fmi2Slave):
         self._t, self._t_low = fmi["t"], fmi["t_low"]
         self._inputs_unchecked = fmi["inputs_unchecked"]
         self._enter(_STATES[_STATES.index(fmi["state"])])   # the constant: doStep tests `is`
+        if self._state is INITIALIZATION:   # its stepper, as enterInitializationMode built it
+            self._build()
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
@@ -731,6 +741,7 @@ class SteppedSlave(Fmi2Slave):
             return
         if self._build_failure is not None:
             return self._refuse(call, self._build_failure)
+        self._past_init = True
         self._enter(STEPPING)
 
     def terminate(self):

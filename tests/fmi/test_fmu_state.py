@@ -144,6 +144,43 @@ def test_a_state_saved_after_initialization_needs_an_initialized_instance(projec
     refused_naming(fresh, fresh.fmu.deSerializeFMUstate(data), "after fmi2ExitInitializationMode")
 
 
+@pytest.mark.parametrize("model, key, value", [
+    ("LumpedPipe", "theta_init", 0.5), ("BhaLumped", "V_b_init", 0.01), ("BitRock", "mu", 0.8),
+])
+def test_a_state_saved_in_initialization_mode_restores_into_an_instance_in_any_state(
+        project_fmus, model, key, value):
+    """Before exitInitializationMode no parameter is fixed, so such a state restores into
+    an instance in any state (FMI 2.0 sec. 4.2.4 allows fmi2SetFMUstate in each): a fresh
+    one, one reset after its own initialization mode, one in initialization mode with other
+    parameter values, one past exitInitializationMode.  Each is back in initialization mode
+    with the saved parameter (``key``), reads the saved outputs and leaves it normally."""
+    fmu, unzip = project_fmus[model]
+    saved_by = Instance(fmu, unzip, "saved_by")
+    saved_by.call("setupExperiment", None, 0.0)
+    saved_by.call("enterInitializationMode")
+    assert saved_by.call("setReal", saved_by.vr(key), [value])[0] == 0
+    outputs = saved_by.vr(*saved_by.names("output"))
+    expected = saved_by.call("getReal", outputs)[1]
+    data = saved_by.fmu.serializeFMUstate(saved_by.fmu.getFMUstate())
+    reset = Instance(fmu, unzip, "reset")
+    reset.call("setupExperiment", None, 0.0)
+    reset.call("enterInitializationMode")
+    reset.call("reset")
+    other = Instance(fmu, unzip, "other")
+    other.call("setupExperiment", None, 0.0)
+    other.call("enterInitializationMode")
+    targets = {"fresh": Instance(fmu, unzip, "fresh"), "reset": reset, "other": other,
+               "past initialization": started(project_fmus, model, "past")}
+    assert other.call("getReal", outputs)[1] != expected, "the parameter changes no output"
+    for name, inst in targets.items():
+        status, _, log = inst.call("setFMUstate", inst.fmu.deSerializeFMUstate(data))
+        assert status == 0 and not any(s >= ERROR for s, _ in log), (name, log)
+        assert inst.call("getReal", outputs)[1] == expected, name
+        assert inst.call("getReal", inst.vr(key))[1] == [value], name
+        assert inst.call("exitInitializationMode")[0] == 0, name
+        assert inst.call("getReal", outputs)[1] == expected, name
+
+
 @pytest.mark.parametrize("damage, words", [
     (lambda b: b[:-3], ("cannot be read",)),
     (lambda b: b"not a state" + b, ("cannot be read", "does not start with")),
