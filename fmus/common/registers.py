@@ -9,9 +9,10 @@ kernels index their constants as c[K] with K a module constant, which compiles f
 tuple as for an array, so one kernel serves both (the FMU steppers pass the arrays).
 
 :func:`frozen` (c, n) is numba's ``to_fixed_tuple``: the tuple of c's first n values, n
-a compile-time constant (a module global); compiled code only.  Measured on the
-monolithic loops: bench/bench_chapter5.py and bench/bench_lumped.py, the loops with and
-without it back to back (the commit that introduced it gives the numbers).
+a compile-time constant (a module global); compiled code only.  The monolithic loops
+with it against the same loops without it (bench/against.py, pinned, quiet machine):
+the chapter-5 loop 1.04-1.06 times as fast, the lumped loops 1.03-1.09; the results are
+the same to the bit.
 """
 from numba.np.unsafe.ndarray import to_fixed_tuple as frozen
 
