@@ -569,12 +569,16 @@ class SteppedSlave(Fmi2Slave):
 
     # --- saved state ---------------------------------------------------------------------
 
+    def _structure_of(self, fields) -> tuple[dict, str]:
+        """(structure, fingerprint) of this instance with the component's state ``fields``
+        (None: no component): its variables and the component's state layout."""
+        structure = {"variables": _variables_structure(type(self)),
+                     "component": None if fields is None else fields.structure}
+        return structure, fingerprint(structure)
+
     def _set_structure(self, fields) -> None:
-        """The instance's structure (a saved state must share it): its variables and its
-        component's state layout (None without a stepper)."""
-        self._structure = {"variables": _variables_structure(type(self)),
-                           "component": None if fields is None else fields.structure}
-        self._fingerprint = fingerprint(self._structure)
+        """The instance's structure, which a saved state must share (:meth:`_structure_of`)."""
+        self._structure, self._fingerprint = self._structure_of(fields)
 
     def _get_fmu_state(self):
         if not self._allowed("fmi2GetFMUstate", _SAVED_STATE_CALLS):
@@ -586,9 +590,7 @@ class SteppedSlave(Fmi2Slave):
             return SavedState(self._ref, type(self).__name__, self._structure,
                               self._fingerprint, fmi, self._stepper.state_fields.save())
         # before exitInitializationMode the stepper is a function of the parameters alone
-        structure = {"variables": self._structure["variables"], "component": None}
-        return SavedState(self._ref, type(self).__name__, structure, fingerprint(structure),
-                          fmi, None)
+        return SavedState(self._ref, type(self).__name__, *self._structure_of(None), fmi, None)
 
     def _unfit(self, state) -> str | None:
         """Why ``state`` cannot be restored into this instance (module doc), or None."""
